@@ -369,7 +369,8 @@ class ArmIntervals:
 
 
 def forbidden_intervals(robot: Robot, flange_world, branch: int | None, wrist: float = 0.0, elbow: float = 0.0,
-                        reach_margin: float = 0.0, rail: tuple[float, float] | None = None) -> ArmIntervals:
+                        reach_margin: float = 0.0, rail: tuple[float, float] | None = None,
+                        hole_only: bool = False) -> ArmIntervals:
     """Per sample, the cart positions where the IK in ``branch`` fails or nears a singularity.
 
     Args:
@@ -383,6 +384,8 @@ def forbidden_intervals(robot: Robot, flange_world, branch: int | None, wrist: f
         reach_margin: Added to d4 [m] in the shoulder reach test.
         rail: Cart travel (lower, upper) [m] on which the intervals must be exact; None = all
             x. Roots are only sought on it, which is what keeps the usual case cheap.
+        hole_only: Only the inner reach hole (closed form, cheap); the other conditions are
+            then checked on a law by :func:`classify` (UR arms).
 
     Returns:
         The :class:`ArmIntervals`: for UR arms the causes SHOULDER_REACH, ELBOW_REACH, WRIST,
@@ -408,6 +411,12 @@ def forbidden_intervals(robot: Robot, flange_world, branch: int | None, wrist: f
     kin = geom.kin
     m = geom.samples
     breaks = [_hole(geom, kin.d4 + reach_margin)]
+    if hole_only:
+        radius = kin.d4 + reach_margin
+        lower, upper, causes = _pieces_to_intervals(
+            breaks[0], lo, hi, lambda x: _classify(geom, x, radius, None, None, shoulder_only=True),
+            [ArmCause.SHOULDER_REACH])
+        return ArmIntervals(lower, upper, causes, (lo, hi), geom)
     hole = _hole(geom, kin.d4) if reach_margin > 0.0 else breaks[0]
     flat = np.abs(geom.tool_axis[:, 2]) < WRIST_CUT
     extreme = None
@@ -428,21 +437,38 @@ def forbidden_intervals(robot: Robot, flange_world, branch: int | None, wrist: f
     return ArmIntervals(lower, upper, causes, (lo, hi), geom)
 
 
+def classify(intervals: ArmIntervals, x: np.ndarray, wrist: float = 0.0, elbow: float = 0.0,
+             reach_margin: float = 0.0) -> np.ndarray:
+    """Cause codes of cart positions ``x`` (M, P) [m] at the samples of ``intervals`` (UR arms): 0
+    admissible, 1 the inner reach hole (d4 + ``reach_margin``), 2 beyond the elbow's reach, 3 the
+    wrist band, 4 the elbow band (bands [rad] as :func:`forbidden_intervals`; 0: off), the first
+    failed condition first."""
+    geom = intervals.geometry
+    if geom is None:
+        raise ValueError("the cause codes need the UR kinematic structure")
+    wrist_cos = math.cos(wrist) if wrist > 0.0 else None
+    bands = elbow_thresholds(geom.kin, elbow) if elbow > 0.0 else None
+    return _classify(geom, np.asarray(x, dtype=float), geom.kin.d4 + reach_margin, wrist_cos, bands)
+
+
 def _classify(geom: ArmGeometry, x: np.ndarray, radius: float, wrist_cos: float | None,
-              bands: tuple[float, float] | None) -> np.ndarray:
+              bands: tuple[float, float] | None, shoulder_only: bool = False) -> np.ndarray:
     """Cause codes (:data:`_CODES`) of cart positions ``x`` (M, P) [m], first failed condition first.
 
     ``radius``: the shoulder reach radius d4 + margin [m]; ``wrist_cos``: cos(wrist) or None
     (off); ``bands``: the elbow band's (K_hi, K_lo) [m²] or None (off). Where
     ``|D - |v|| <= d5`` already decides a comparison of D² with a threshold, D² is not computed.
+    ``shoulder_only``: the reach hole alone (1 inside it, else 0).
     """
     kin = geom.kin
     w, u = geom.wrist_centre, geom.rail_direction
-    centre, kappa = (v[:, None] for v in geom.reach_frame)
     mu2 = u[0] ** 2 + u[1] ** 2
     bq = (w[:, 0] * u[0] + w[:, 1] * u[1])[:, None]
     cq = (w[:, 0] ** 2 + w[:, 1] ** 2)[:, None]
     shoulder = mu2 * x * x - 2.0 * bq * x + cq < radius ** 2
+    if shoulder_only:
+        return shoulder.astype(np.int8)
+    centre, kappa = (v[:, None] for v in geom.reach_frame)
     v = np.sqrt(np.maximum((x - centre) ** 2 + kappa, 0.0))
     d2_lo, d2_hi = np.maximum(v - kin.d5, 0.0) ** 2, (v + kin.d5) ** 2  # bounds on D²
     thresholds = elbow_thresholds(kin, 0.0) + (() if bands is None else bands)

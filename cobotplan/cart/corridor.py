@@ -28,7 +28,7 @@ import numpy as np
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
 from .components import Obstacles, choose
-from .obstacles import arm_obstacles, turn_measure
+from .obstacles import ArmObstacles, arm_obstacles, turn_measure, violated
 from .problem import CartLaw, CartProblem, SegmentLaw
 from .qp import BandedQP
 from .qp import solve as solve_qp
@@ -60,12 +60,14 @@ class Corridor:
         times: Constraint sample times [s].
         lo, hi: The cart's bounds [m] at them.
         region: The flange's region for the clearance kept (for the check between samples).
+        arm: The arm's obstacles it keeps out of (lazy ones are checked on the law).
     """
 
     times: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
     region: Region
+    arm: ArmObstacles | None = None
 
 
 def planning_radius(step: float, clearance: float, cart_speed: float, dt: float) -> float:
@@ -136,12 +138,14 @@ def _admit_taught_ends(reg: Region, lo: np.ndarray, hi: np.ndarray, cart_start: 
 # -- per segment: the corridor --------------------------------------------------------------
 
 
-def corridor(problem: CartProblem, j: int, extra: float = 0.0) -> Corridor | Finding:
+def corridor(problem: CartProblem, j: int, extra: float = 0.0, full: bool = True) -> Corridor | Finding:
     """Segment ``j``'s corridor (0-based), or the finding that says why the cart has none.
 
     Args:
         extra: Clearance [m] to keep at the samples beyond what the step needs (raised when
             the check between samples finds a dip).
+        full: Keep out of every arm condition; False: of the inner reach hole only, the rest
+            checked on the law (:func:`.obstacles.violated`).
     """
     motion, times = problem.motions[j], problem.grids[j]
     if problem.verdicts[j] is not None:
@@ -156,13 +160,13 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0) -> Corridor | Fin
     speed = vmax if vmax else max(step / dt, 0.05)
     radius = planning_radius(step, keep, speed, dt) + extra
     reg = region(motion, problem.robot.axis_xy, radius, times)
-    arm = arm_obstacles(problem, j, times)
+    arm = arm_obstacles(problem, j, times, full)
     if isinstance(arm, Finding):
         return arm
     lower = np.column_stack([reg.lower, arm.lower])
     upper = np.column_stack([reg.upper, arm.upper])
     obstacles = Obstacles(times, lower, upper, (Reason.CROSSING, *arm.causes), problem.rail)
-    angle, taught = turn_measure(problem, j, times)
+    angle, taught = turn_measure(problem, j, times, arm.geometry)
     choice = choose(obstacles, seg.cart_start, seg.cart_end, angle, taught, seg.turns)
     if not choice.found:
         assert choice.reason is not None
@@ -176,7 +180,7 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0) -> Corridor | Fin
             return Finding(motion.index, Reason.CART_LIMITS,
                            f"{Reason.CART_LIMITS}: getting round the admissible region by t = {times[k]:.3f} s needs "
                            f"a cart speed of {need:.4g} m/s, cart.max_velocity is {vmax:g} m/s", float(times[k]))
-    return Corridor(times, lo, hi, region(motion, problem.robot.axis_xy, keep, times))
+    return Corridor(times, lo, hi, region(motion, problem.robot.axis_xy, keep, times), arm)
 
 
 # -- the whole program: runs of segments and their spline ------------------------------------
@@ -244,17 +248,27 @@ def _run_law(problem: CartProblem, run: list[int], corridors: dict[int, Corridor
 
 
 def solve(problem: CartProblem) -> CartLaw:
-    """The corridor law of the whole program (see the module docstring)."""
+    """The corridor law of the whole program (see the module docstring).
+
+    Each segment is first planned keeping out of the arm's inner reach hole only; where the
+    law then breaks another arm condition (the elbow's reach, a band), or the segment has no
+    law, it is planned again with every condition (so a refusal always names its first cause).
+    """
     started = time.perf_counter()
     count = len(problem.motions)
     extra = [0.0] * count
+    full = [False] * count
     rest = _rests(problem)
     iterations = 0
-    for _ in range(BETWEEN_ROUNDS):
+    for _ in range(BETWEEN_ROUNDS + count + 1):
         corridors: dict[int, Corridor] = {}
         out: list[SegmentLaw | Finding | None] = [None] * count
+        again = False
         for j in range(count):
-            c = corridor(problem, j, extra[j])
+            c = corridor(problem, j, extra[j], full[j])
+            if isinstance(c, Finding) and not full[j]:
+                full[j] = True
+                c = corridor(problem, j, extra[j], True)
             if isinstance(c, Finding):
                 out[j] = c
             else:
@@ -277,13 +291,21 @@ def solve(problem: CartProblem) -> CartLaw:
                     break
                 spacing /= 2
             if spline is None:
+                lazy = [j for j in run if not full[j]]
+                for j in lazy:
+                    full[j] = True
+                again = again or bool(lazy)
                 for j in run:
                     out[j] = _limits_finding(problem, j)
                 continue
             for j in run:
                 c = corridors[j]
-                between = clearance_between(problem.motions[j], problem.robot.axis_xy, c.times,
-                                            spline.at(c.times)[0], lambda t, s=spline: s.at(t)[0], substeps=2)
+                x = spline.at(c.times)[0]
+                if c.arm is not None and violated(c.arm, problem, x):
+                    full[j] = again = True
+                    continue
+                between = clearance_between(problem.motions[j], problem.robot.axis_xy, c.times, x,
+                                            lambda t, s=spline: s.at(t)[0], substeps=2)
                 keep = problem.segment(j).keep_radius
                 if float(between.min(initial=np.inf)) <= keep:
                     extra[j] += keep - float(between.min()) + 1e-6
@@ -292,7 +314,7 @@ def solve(problem: CartProblem) -> CartLaw:
                 positions = spline.at(m.times)[0]
                 positions[0], positions[-1] = m.q_start[0], m.q_end[0]
                 out[j] = SegmentLaw(m, positions, spline=spline)
-        if not dipped:
+        if not (dipped or again):
             break
     segments = tuple(s if s is not None else _limits_finding(problem, j) for j, s in enumerate(out))
     return CartLaw("corridor", segments, time.perf_counter() - started, iterations, True, "")

@@ -24,11 +24,20 @@ from ..robot import Robot
 
 @dataclass(frozen=True)
 class ArmObstacles:
-    """Forbidden cart intervals [m] per sample (M, K) from the arm, each column with its cause."""
+    """Forbidden cart intervals [m] per sample (M, K) from the arm, each column with its cause.
+
+    ``lazy``: the arm's intervals when they hold the inner reach hole only (the cheap part); a
+    law planned with them is then checked against the other conditions by :func:`violated`.
+    ``margin``: the reach hole's margin beyond d4 [m] they were computed with.
+    ``geometry``: the taught branch's :class:`~.arm.ArmGeometry` at the samples (UR arms).
+    """
 
     lower: np.ndarray
     upper: np.ndarray
     causes: tuple[Reason, ...]
+    lazy: object | None = None
+    margin: float = 0.0
+    geometry: object | None = None
 
 
 #: Extra distance [m] the wrist centre keeps from the inner reach hole's edge, where the two
@@ -46,9 +55,13 @@ def _flange_poses(motion: SegmentMotion, times: np.ndarray) -> np.ndarray:
     return flange
 
 
-def arm_obstacles(problem, j: int, times: np.ndarray) -> ArmObstacles | Finding:
+def arm_obstacles(problem, j: int, times: np.ndarray, full: bool = True) -> ArmObstacles | Finding:
     """The arm's forbidden intervals on segment ``j``'s constraint grid (:func:`.arm.forbidden_intervals`),
-    or the finding that a taught waypoint of the segment is itself inside the wrist or elbow band."""
+    or the finding that a taught waypoint of the segment is itself inside the wrist or elbow band.
+
+    ``full=False`` (UR arms): the inner reach hole only, the rest to be checked on the law
+    (:func:`violated`); the elbow's reach and the bands seldom bind, and their roots cost most.
+    """
     from . import arm
 
     motion, robot = problem.motions[j], problem.robot
@@ -67,9 +80,25 @@ def arm_obstacles(problem, j: int, times: np.ndarray) -> ArmObstacles | Finding:
     branch = None if kin is None else arm.branch_of(kin, motion.q_start[1:])
     # the wider berth the planner keeps from the axis for joint speeds applies to the reach hole too
     margin = REACH_MARGIN + problem.segment(j).keep_radius - problem.clearance
+    lazy = not full and kin is not None
     found = arm.forbidden_intervals(robot, _flange_poses(motion, times), branch, problem.wrist, problem.elbow,
-                                    reach_margin=margin, rail=problem.rail)
-    return ArmObstacles(*_dilated(found.lower, found.upper), tuple(_REASONS[str(c)] for c in found.causes) * 3)
+                                    reach_margin=margin, rail=problem.rail, hole_only=lazy)
+    return ArmObstacles(*_dilated(found.lower, found.upper), tuple(_REASONS[str(c)] for c in found.causes) * 3,
+                        found if lazy else None, margin, found.geometry)
+
+
+def violated(obstacles: ArmObstacles, problem, x: np.ndarray) -> bool:
+    """Whether cart positions ``x`` (M,) [m] at the samples break a condition that lazy obstacles
+    left out (the elbow's reach, the bands): each sample is held against its own and its
+    neighbours' positions, as the dilated intervals are."""
+    from . import arm
+
+    if obstacles.lazy is None:
+        return False
+    x = np.asarray(x, dtype=float)
+    near = np.column_stack([x, np.r_[x[:1], x[:-1]], np.r_[x[1:], x[-1:]]])
+    codes = arm.classify(obstacles.lazy, near, problem.wrist, problem.elbow, obstacles.margin)
+    return bool(np.any(codes >= 2))
 
 
 def _dilated(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -83,9 +112,10 @@ def _dilated(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarr
             np.column_stack([upper, shifted(upper, 1), shifted(upper, -1)]))
 
 
-def turn_measure(problem, j: int, times: np.ndarray):
+def turn_measure(problem, j: int, times: np.ndarray, geometry=None):
     """``(angle, taught)``: ``angle(k, x)`` joint 1's wrapped angle at samples k of ``times`` for
-    cart positions x, and the change of it [rad] the taught joints imply."""
+    cart positions x, and the change of it [rad] the taught joints imply. ``geometry``: the taught
+    branch's geometry at ``times`` when already known (UR arms)."""
     from . import arm
 
     motion, robot = problem.motions[j], problem.robot
@@ -99,7 +129,8 @@ def turn_measure(problem, j: int, times: np.ndarray):
             return np.arctan2(y_rel[k], x_rel[k] - x)
 
         return azimuth, taught_turn(robot, motion)
-    geometry = arm.arm_geometry(robot, _flange_poses(motion, times), arm.branch_of(kin, motion.q_start[1:]))
+    if geometry is None:
+        geometry = arm.arm_geometry(robot, _flange_poses(motion, times), arm.branch_of(kin, motion.q_start[1:]))
 
     def angle(k, x):
         return geometry.shoulder_angle(np.asarray(x, dtype=float), samples=np.asarray(k))
