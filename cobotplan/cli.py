@@ -131,12 +131,12 @@ def _check_output(out_path: Path) -> None:
                                        "choose another output path")])
 
 
-def _write(out: Out, path: Path, text: str, progress: _Progress | None = None) -> None:
+def _write(out: Out, path: Path, text, progress: _Progress | None = None, total: int | None = None) -> None:
     from .errors import InputError, InputProblem
     from .outputs.csv import write_atomic
 
     try:
-        write_atomic(path, text, None if progress is None else progress.writing)
+        write_atomic(path, text, None if progress is None else progress.writing, total)
     except OSError as exc:
         raise _input_errors(out, InputError([InputProblem(path, 0, 0, "", "cannot write the output: "
                                                           f"{exc.strerror or exc}", "choose another output path")]
@@ -276,26 +276,26 @@ def plan(
 
       cobotplan plan programs/paper_ur10_line.yaml --method linear
     """
-    from .outputs.csv import csv_text
+    from .outputs.csv import CHUNK_ROWS, csv_chunks
 
     out = _out(ctx, quiet, verbose)
     path = None if output in (None, "-") else Path(str(output))
     result = _planned(out, program, method, initial_guess, rate, velocities, (path,) if path else ())
     traj = result.trajectory
     rates = result.rate.velocities if (velocities and result.rate is not None) else velocities
-    text = csv_text(traj, rates, units)
     if plot is not None:
         from .outputs.plots import plot_plan
 
         for written in plot_plan(result, plot):
             out.say(f"wrote {written}")
     if output == "-":
-        sys.stdout.write(text)
+        for piece in csv_chunks(traj, rates, units):
+            sys.stdout.write(piece)
         sys.stdout.flush()
     elif path is not None:
         progress = _Progress(out, "writing")
         try:
-            _write(out, path, text, progress)
+            _write(out, path, csv_chunks(traj, rates, units), progress, 1 + -(-len(traj.times) // CHUNK_ROWS))
         finally:
             progress.close()
         out.say(f"wrote {len(traj.times)} rows to {path}")

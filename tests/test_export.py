@@ -53,21 +53,36 @@ def test_csv_header_is_t_cart_then_joint_names():
     assert traj.header == header
 
 
-def test_csv_round_trips_every_double_exactly():
+def test_csv_numbers_keep_twelve_significant_digits():
+    """Every number is written with 12 significant digits: it reads back within half a unit of the
+    12th digit (5e-12 relative), -0.0 reads back as 0, and the cells are plain numbers."""
     traj = _awkward_trajectory()
     text = csv_text(traj)
     _, values, raw = _parse(text)
     assert len(values) == len(traj.times)
     for k, row in enumerate(values):
         assert len(row) == 8
-        want = [float(traj.times[k]), *map(float, traj.joints[k])]
-        assert [_bits(v) for v in row] == [_bits(v) for v in want]  # bit-exact, sign of zero included
+        want = np.array([float(traj.times[k]), *map(float, traj.joints[k])])
+        np.testing.assert_allclose(row, want, rtol=5e-12, atol=0.0)
+        assert all(_bits(v) != _bits(-0.0) for v in row)
     # plain numbers: no spaces, no locale commas, no 'nan'/'inf', '.' as the decimal mark
     for cells in raw:
         for cell in cells:
             assert cell == cell.strip() and cell
             assert "," not in cell and "nan" not in cell.lower() and "inf" not in cell.lower()
             float(cell)
+
+
+def test_csv_writes_values_taught_with_up_to_twelve_digits_as_taught():
+    """A value with at most 12 significant digits is written as it was typed (and read back bit-exact):
+    the rows at the waypoints are the taught joints."""
+    typed = ["0.5", "-1.235", "-1.7272", "0.7", "-1", "1.5951", "-0.0311", "123456.789012", "1e-05"]
+    values = np.array([float(v) for v in typed[:7]])
+    traj = Trajectory(np.array([0.0, 0.1]), np.vstack([values, values]), UR_JOINTS, (0, 1))
+    text = csv_text(traj)
+    assert text.splitlines()[1] == "0," + ",".join(typed[:7])
+    more = Trajectory(np.array([0.0]), np.array([[float(typed[7]), float(typed[8]), 0, 0, 0, 0, 0]]), UR_JOINTS, (0,))
+    assert csv_text(more).splitlines()[1].split(",")[1:3] == typed[7:9]
 
 
 def test_csv_lines_and_terminator():

@@ -19,13 +19,15 @@ rad). Two options extend it for controllers:
     gives exactly 0, and -0.0 is written 0.0); an array (N, axes + 6) [m/s, rad/s] writes those instead,
     e.g. the exact derivatives of the plan at a rate (``velocities=True``).
 
-Numbers are written in Python's shortest round-trip form (``repr``).
+Numbers are written with :data:`NUMBER` (``%.12g``), :data:`CHUNK_ROWS` rows at a time, so
+that a million rows go to the file as they are formatted (:func:`csv_chunks`, :func:`write_atomic`).
 """
 
 from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -39,8 +41,16 @@ if TYPE_CHECKING:
 UNITS = tuple(u.value for u in Units)
 
 
-def csv_text(traj: Trajectory, velocities: bool | np.ndarray = False, units: str = "si") -> str:
-    """Header ``t,<cart axes>,<joints>`` then one row per sample; numbers in shortest round-trip form.
+#: Format of every number: 12 significant digits (1e-12 relative, far below any drive's resolution),
+#: so a value taught with at most 12 significant digits is written exactly.
+NUMBER = "%.12g"
+#: Rows formatted at a time (bounds the text held in memory).
+CHUNK_ROWS = 20_000
+
+
+def csv_chunks(traj: Trajectory, velocities: bool | np.ndarray = False, units: str = "si",
+               chunk_rows: int = CHUNK_ROWS) -> Iterator[str]:
+    """The CSV as consecutive pieces of text: the header line, then :data:`CHUNK_ROWS` rows at a time.
 
     Args:
         traj: The rows.
@@ -49,36 +59,46 @@ def csv_text(traj: Trajectory, velocities: bool | np.ndarray = False, units: str
         units: ``si`` (default: s, m, rad) or ``deg`` (s, mm, deg); see the module docstring.
 
     Raises:
-        ValueError: unknown ``units``, or a velocity array of the wrong shape.
+        ValueError: unknown ``units``, or a velocity array of the wrong shape (before any text).
     """
     if units not in UNITS:
         raise ValueError(f"unknown units '{units}' (use {' or '.join(UNITS)})")
-    if velocities is False and units == "si":  # the format's own CSV
-        lines = [",".join(traj.header)]
-        for t, q in zip(traj.times.tolist(), traj.joints.tolist()):
-            lines.append(",".join(map(repr, [t, *q])))
-        return "\n".join(lines) + "\n"
+    joints = np.asarray(traj.joints, dtype=float)
     names = [*traj.cart_names, *traj.joint_names]
     if units == "deg":
         names = [*(f"{n}_mm" for n in traj.cart_names), *(f"{n}_deg" for n in traj.joint_names)]
-    columns = [np.asarray(traj.joints, dtype=float)]
     header = ["t", *names]
+    rates = None
     if velocities is not False:
         if velocities is True:
             rates = _gradient(traj)
         else:
             rates = np.asarray(velocities, dtype=float)
-            if rates.shape != traj.joints.shape:
-                raise ValueError(f"velocities must have the rows' shape {traj.joints.shape}, got {rates.shape}")
-        columns.append(rates + 0.0)  # + 0.0: a velocity of -0.0 is written 0.0
+            if rates.shape != joints.shape:
+                raise ValueError(f"velocities must have the rows' shape {joints.shape}, got {rates.shape}")
         header += [f"{n}_vel" for n in names]
+    scale = None
     if units == "deg":
-        scale = np.concatenate((np.full(traj.axes, 1000.0), np.full(traj.joints.shape[1] - traj.axes, 180.0 / np.pi)))
-        columns = [c * scale for c in columns]
-    table = np.column_stack([traj.times, *columns])
-    lines = [",".join(header)]
-    lines.extend(",".join(map(repr, row)) for row in table.tolist())
-    return "\n".join(lines) + "\n"
+        scale = np.concatenate((np.full(traj.axes, 1000.0), np.full(joints.shape[1] - traj.axes, 180.0 / np.pi)))
+    return _chunks(header, np.asarray(traj.times, dtype=float), joints, rates, scale, chunk_rows)
+
+
+def _chunks(header: list[str], times: np.ndarray, joints: np.ndarray, rates: np.ndarray | None,
+            scale: np.ndarray | None, chunk_rows: int) -> Iterator[str]:
+    yield ",".join(header) + "\n"
+    line = ",".join([NUMBER] * len(header)) + "\n"
+    whole = line * chunk_rows
+    for a in range(0, len(times), chunk_rows):
+        columns = [joints[a:a + chunk_rows]] + ([] if rates is None else [rates[a:a + chunk_rows]])
+        if scale is not None:
+            columns = [c * scale for c in columns]
+        table = np.column_stack([times[a:a + chunk_rows], *columns]) + 0.0  # + 0.0: -0.0 is written 0
+        yield (whole if len(table) == chunk_rows else line * len(table)) % tuple(table.ravel().tolist())
+
+
+def csv_text(traj: Trajectory, velocities: bool | np.ndarray = False, units: str = "si") -> str:
+    """The whole CSV as one string (:func:`csv_chunks` joined)."""
+    return "".join(csv_chunks(traj, velocities, units))
 
 
 def _gradient(traj: Trajectory) -> np.ndarray:
@@ -105,15 +125,23 @@ def _umask() -> int:
 WRITE_CHUNK = 1 << 22
 
 
-def write_atomic(path: Path, text: str, progress=None) -> None:
-    """Write ``text`` to ``path`` all or nothing; ``progress(done, total)`` [characters] per chunk.
+def write_atomic(path: Path, text: str | Iterable[str], progress=None, total: int | None = None) -> None:
+    """Write ``text`` to ``path`` all or nothing: a string, or its pieces as they are made.
 
-    A temporary file in the same folder is written, flushed to disk and renamed
-    over the target; on any failure it is removed and the target is untouched.
+    ``progress(done, total)`` is called per piece written: characters of a string, pieces of an
+    iterable (``total`` of them, when given). A temporary file in the same folder is written,
+    flushed to disk and renamed over the target; on any failure (of the writing or of making
+    the pieces) it is removed and the target is untouched.
 
     Raises:
         OSError: the folder is missing or not writable (the caller reports it).
     """
+    if isinstance(text, str):
+        pieces: Iterable[str] = (text[a:a + WRITE_CHUNK] for a in range(0, len(text), WRITE_CHUNK))
+        size = len(text)
+        count = [min(a + WRITE_CHUNK, size) for a in range(0, size, WRITE_CHUNK)]
+    else:
+        pieces, size, count = text, total, None
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
@@ -126,10 +154,10 @@ def write_atomic(path: Path, text: str, progress=None) -> None:
     try:
         with handle:
             os.fchmod(handle.fileno(), 0o666 & ~_umask())  # mkstemp makes 0600; honour the umask
-            for start in range(0, len(text), WRITE_CHUNK):
-                handle.write(text[start:start + WRITE_CHUNK])
-                if progress is not None:
-                    progress(min(start + WRITE_CHUNK, len(text)), len(text))
+            for i, piece in enumerate(pieces):
+                handle.write(piece)
+                if progress is not None and size is not None:
+                    progress(count[i] if count is not None else min(i + 1, size), size)
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, path)
