@@ -96,3 +96,13 @@ def test_edge_programs_plan(name, tmp_path):
     result = runner.invoke(app, ["plan", str(path), "-o", str(out)])
     assert result.exit_code == 0, result.output
     check_trajectory(path, out)
+
+
+@pytest.mark.parametrize("method", ["corridor", "variational"])
+def test_verbose_table_names_each_solver(paper_program, tmp_path, method):
+    out = tmp_path / "v.csv"
+    result = runner.invoke(app, ["plan", str(paper_program), "-o", str(out), "-v", "--method", method])
+    assert result.exit_code == 0, result.output
+    assert "solver" in result.output
+    assert "IK analytic" in result.output
+    assert out.exists()

@@ -38,8 +38,8 @@ def plan_table(plan: Plan, verbose: bool = False) -> Table:
 
 def _solver(seg) -> str:
     parts = []
-    if seg.cart is not None:
-        parts.append(f"cart {seg.cart.seconds * 1e3:.1f} ms, {seg.cart.iterations} it")
+    if seg.cart is not None and seg.cart.note:
+        parts.append(f"cart: {seg.cart.note}")
     if seg.ik is not None:
         parts.append(f"IK {seg.ik.method} {seg.ik.seconds * 1e3:.1f} ms")
     return "; ".join(parts) or "-"
