@@ -35,7 +35,7 @@ from test_urscript import knots_of, run_script, servoj_targets
 from typer.testing import CliRunner
 
 from cobotplan.cli import app
-from cobotplan.outputs.csv import csv_text
+from cobotplan.outputs.csv import NUMBER_RELATIVE_ERROR, csv_text
 from cobotplan.outputs.decimate import Reference
 from cobotplan.outputs.ros2 import goal_yaml, ros2_trajectory
 from cobotplan.outputs.urscript import cart_csv_text, hermite, urscript_export
@@ -115,7 +115,7 @@ def test_urscript_knots_and_cart_csv_rebuild_the_rows(rate):
     n = len(traj.times)
     assert cart_rows.shape == (n, 3)
     np.testing.assert_allclose(cart_rows[:, 0] - delay, traj.times, rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(cart_rows[:, 1:], traj.joints[:, :2])  # every row, exactly
+    np.testing.assert_allclose(cart_rows[:, 1:], traj.joints[:, :2], rtol=NUMBER_RELATIVE_ERROR, atol=0)  # every row
 
     # the knots as written in the script, through the module's interpolation contract
     u, q, v = knots_of(export.text)
@@ -278,8 +278,8 @@ def test_csv_with_velocities_has_both_cart_columns(units):
         scale = np.r_[1000.0, 1000.0, np.full(6, 180.0 / np.pi)]
     assert header == ["t", *names, *(f"{n}_vel" for n in names)]
     np.testing.assert_array_equal(table[:, 0], traj.times)
-    np.testing.assert_array_equal(table[:, 1:9], traj.joints * scale)
-    np.testing.assert_array_equal(table[:, 9:], (vel + 0.0) * scale)
+    np.testing.assert_allclose(table[:, 1:9], traj.joints * scale, rtol=NUMBER_RELATIVE_ERROR, atol=0)
+    np.testing.assert_allclose(table[:, 9:], vel * scale, rtol=NUMBER_RELATIVE_ERROR, atol=0)
     if units == "deg":  # the y axis in mm too: 0.1 m is 100 mm at the start
         assert table[0, 1:3].tolist() == [500.0, 100.0]
 
@@ -293,4 +293,4 @@ def test_plan_command_writes_two_cart_columns_in_mm(tmp_path):
     assert header[:3] == ["t", "cart_x_mm", "cart_y_mm"] and header[9:11] == ["cart_x_mm_vel", "cart_y_mm_vel"]
     assert len(header) == table.shape[1] == 17
     traj = planned(125.0).trajectory
-    np.testing.assert_array_equal(table[:, 1:3], traj.joints[:, :2] * 1000.0)
+    np.testing.assert_allclose(table[:, 1:3], traj.joints[:, :2] * 1000.0, rtol=NUMBER_RELATIVE_ERROR, atol=0)

@@ -21,7 +21,7 @@ import yaml
 from props import PATH_TOLERANCE, WAYPOINT_TOLERANCE, _joint1_origin, expected_position, flange_world, robot_of, s_of
 from scipy.spatial.transform import Rotation, Slerp
 
-from cobotplan.outputs.csv import csv_text
+from cobotplan.outputs.csv import NUMBER_RELATIVE_ERROR, csv_text
 from cobotplan.plan import plan_program
 from cobotplan.program import load_program
 
@@ -162,14 +162,15 @@ def test_500hz_rows_keep_the_plan_properties(resampled, path):
     header, rows = parse_csv(csv_text(r.trajectory))
     assert header == r.trajectory.header
     np.testing.assert_array_equal(rows[:, 0], r.trajectory.times)  # the CSV round-trips
-    np.testing.assert_array_equal(rows[:, 1:], r.trajectory.joints)
+    np.testing.assert_allclose(rows[:, 1:], r.trajectory.joints, rtol=NUMBER_RELATIVE_ERROR, atol=0)
     figures = check_rows(path, rows[:, 0], rows[:, 1:])
     program = yaml.safe_load(path.read_text())
     assert figures["waypoint_rows"] == len(program["waypoints"])  # every waypoint on the grid
     assert figures["min_clearance"] > program["singularity"]["radius"]
     # the module's own figures agree with the independent ones
     assert worst(r, "min_clearance", min) == pytest.approx(figures["min_clearance"], abs=1e-9)
-    assert worst(r, "max_joint_speed_ratio") == pytest.approx(figures["max_joint_speed_ratio"], rel=1e-9)
+    # (speeds differenced from 12-digit rows 2 ms apart: ~1e-11 rad / 2 ms off, a relative 1e-6 at most)
+    assert worst(r, "max_joint_speed_ratio") == pytest.approx(figures["max_joint_speed_ratio"], rel=1e-6)
     assert figures["max_path_error"] < 1e-9 and worst(r, "max_timing_error") < 1e-9
 
 
@@ -305,7 +306,7 @@ def test_csv_default_is_the_format(plans):
     traj = plans(MULTI).trajectory
     lines = [",".join(traj.header)]
     for t, q in zip(traj.times.tolist(), traj.joints.tolist()):
-        lines.append(",".join(map(repr, [t, *q])))
+        lines.append(",".join(f"{v + 0.0:.12g}" for v in [t, *q]))  # program-format.md: %.12g, no -0
     assert csv_text(traj) == "\n".join(lines) + "\n"
     assert csv_text(traj, velocities=False, units="si") == csv_text(traj)
 
@@ -320,17 +321,18 @@ def test_csv_velocities_and_degrees(resampled):
     assert np.all(r.rate.velocities[0] == 0.0)  # rest at P1 (quintic): exactly, and nearly on the rows
     assert np.abs(si[0, 8:]).max() < 1e-3
     header, exact = parse_csv(csv_text(traj, velocities=r.rate.velocities))
-    np.testing.assert_array_equal(exact[:, 8:], r.rate.velocities + 0.0)
+    np.testing.assert_allclose(exact[:, 8:], r.rate.velocities, rtol=NUMBER_RELATIVE_ERROR, atol=0)
     text = csv_text(traj, velocities=r.rate.velocities, units="deg")
-    assert "-0.0," not in text
+    assert ",-0," not in text and ",-0\n" not in text  # -0.0 is written 0
     header, deg = parse_csv(text)
     assert header == ["t", "cart_mm", *(f"{n}_deg" for n in names),
                       "cart_mm_vel", *(f"{n}_deg_vel" for n in names)]
     np.testing.assert_array_equal(deg[:, 0], traj.times)
-    np.testing.assert_allclose(deg[:, 1], traj.joints[:, 0] * 1000, rtol=1e-15)
-    np.testing.assert_allclose(deg[:, 2:8], np.degrees(traj.joints[:, 1:]), rtol=1e-15, atol=1e-12)
-    np.testing.assert_allclose(deg[:, 8], r.rate.velocities[:, 0] * 1000, rtol=1e-15, atol=1e-15)
-    np.testing.assert_allclose(deg[:, 9:], np.degrees(r.rate.velocities[:, 1:]), rtol=1e-15, atol=1e-12)
+    np.testing.assert_allclose(deg[:, 1], traj.joints[:, 0] * 1000, rtol=NUMBER_RELATIVE_ERROR, atol=0)
+    np.testing.assert_allclose(deg[:, 2:8], np.degrees(traj.joints[:, 1:]), rtol=NUMBER_RELATIVE_ERROR, atol=1e-12)
+    np.testing.assert_allclose(deg[:, 8], r.rate.velocities[:, 0] * 1000, rtol=NUMBER_RELATIVE_ERROR, atol=0)
+    np.testing.assert_allclose(deg[:, 9:], np.degrees(r.rate.velocities[:, 1:]), rtol=NUMBER_RELATIVE_ERROR,
+                               atol=1e-12)
     with pytest.raises(ValueError, match="units"):
         csv_text(traj, units="rad")
     with pytest.raises(ValueError, match="shape"):

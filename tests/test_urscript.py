@@ -21,7 +21,7 @@ import pytest
 from conftest import at_rate
 from scipy.interpolate import CubicHermiteSpline
 
-from cobotplan.outputs.csv import csv_text
+from cobotplan.outputs.csv import NUMBER_RELATIVE_ERROR, csv_text
 from cobotplan.outputs.decimate import Bound, BoundNotMet
 from cobotplan.outputs.urscript import (
     DECIMALS,
@@ -589,7 +589,7 @@ def test_cart_csv_has_the_same_timestamps(paper):
     assert len(cart) == len(full) == 25_002
     assert [r[0] for r in cart[1:]] == [r[0] for r in full[1:]]  # the same text, row by row
     assert [r[1] for r in cart[1:]] == [r[1] for r in full[1:]]
-    np.testing.assert_array_equal(rows[:, 1], traj.joints[:, 0])
+    np.testing.assert_allclose(rows[:, 1], traj.joints[:, 0], rtol=NUMBER_RELATIVE_ERROR, atol=0)
 
 
 def test_cart_csv_delay_shifts_every_timestamp(paper):
@@ -597,7 +597,7 @@ def test_cart_csv_delay_shifts_every_timestamp(paper):
     _, rows = read_csv(cart_csv_text(traj, 0.1))
     np.testing.assert_allclose(rows[:, 0], traj.times + 0.1, rtol=0, atol=1e-12)
     assert rows[0, 0] == 0.1 and np.all(np.diff(rows[:, 0]) > 0)
-    np.testing.assert_array_equal(rows[:, 1], traj.joints[:, 0])
+    np.testing.assert_allclose(rows[:, 1], traj.joints[:, 0], rtol=NUMBER_RELATIVE_ERROR, atol=0)
     for bad in (-0.01, 1.5):
         with pytest.raises(ValueError, match="cart delay"):
             cart_csv_text(traj, bad)

@@ -16,7 +16,7 @@ rad). Two options extend it for controllers:
     [deg/s] with ``units="deg"``. ``True`` computes them from the
     rows (:func:`numpy.gradient` with the row times: second-order central differences
     inside, one-sided at the first and last row, so a row next to an identical row
-    gives exactly 0, and -0.0 is written 0.0); an array (N, axes + 6) [m/s, rad/s] writes those instead,
+    gives exactly 0, and -0.0 is written 0); an array (N, axes + 6) [m/s, rad/s] writes those instead,
     e.g. the exact derivatives of the plan at a rate (``velocities=True``).
 
 Numbers are written with :data:`NUMBER` (``%.12g``), :data:`CHUNK_ROWS` rows at a time, so
@@ -44,6 +44,8 @@ UNITS = tuple(u.value for u in Units)
 #: Format of every number: 12 significant digits (1e-12 relative, far below any drive's resolution),
 #: so a value taught with at most 12 significant digits is written exactly.
 NUMBER = "%.12g"
+#: The largest relative difference [-] between a number and its text in :data:`NUMBER`.
+NUMBER_RELATIVE_ERROR = 5e-12
 #: Rows formatted at a time (bounds the text held in memory).
 CHUNK_ROWS = 20_000
 
@@ -83,17 +85,21 @@ def csv_chunks(traj: Trajectory, velocities: bool | np.ndarray = False, units: s
     return _chunks(header, np.asarray(traj.times, dtype=float), joints, rates, scale, chunk_rows)
 
 
+def format_rows(table: np.ndarray) -> str:
+    """CSV lines of a table (N, columns) of numbers, each written with :data:`NUMBER` (-0.0 as 0)."""
+    table = np.asarray(table, dtype=float) + 0.0  # + 0.0: -0.0 is written 0
+    line = ",".join([NUMBER] * table.shape[1]) + "\n"
+    return (line * len(table)) % tuple(table.ravel().tolist())
+
+
 def _chunks(header: list[str], times: np.ndarray, joints: np.ndarray, rates: np.ndarray | None,
             scale: np.ndarray | None, chunk_rows: int) -> Iterator[str]:
     yield ",".join(header) + "\n"
-    line = ",".join([NUMBER] * len(header)) + "\n"
-    whole = line * chunk_rows
     for a in range(0, len(times), chunk_rows):
         columns = [joints[a:a + chunk_rows]] + ([] if rates is None else [rates[a:a + chunk_rows]])
         if scale is not None:
             columns = [c * scale for c in columns]
-        table = np.column_stack([times[a:a + chunk_rows], *columns]) + 0.0  # + 0.0: -0.0 is written 0
-        yield (whole if len(table) == chunk_rows else line * len(table)) % tuple(table.ravel().tolist())
+        yield format_rows(np.column_stack([times[a:a + chunk_rows], *columns]))
 
 
 def csv_text(traj: Trajectory, velocities: bool | np.ndarray = False, units: str = "si") -> str:

@@ -83,6 +83,7 @@ import numpy as np
 from ..plan import Trajectory
 from ..robot import Robot
 from .decimate import DEFAULT_BOUND, Bound, BoundNotMet, Decimation, Deviation, Reference, decimate
+from .csv import format_rows
 
 #: servoj's documented ranges (URScript manual): lookahead_time [s] and gain.
 LOOKAHEAD_RANGE = (0.03, 0.2)
@@ -455,12 +456,9 @@ def cart_csv_text(traj: Trajectory, delay_s: float = 0.0) -> str:
 
     A positive delay makes the cart's row for t due that long after the start signal
     (to match servoj's lag of about its lookahead time); 0 keeps the trajectory's times.
-    Numbers are written in Python's shortest round-trip form (``repr``).
+    Numbers are written as in the trajectory CSV (:data:`~cobotplan.outputs.csv.NUMBER`).
     """
     check_cart_delay(delay_s)
     times = np.asarray(traj.times, dtype=float) + float(delay_s)
     cart = np.asarray(traj.joints)[:, :traj.axes]
-    lines = [",".join(["t", *traj.cart_names])]
-    for t, x in zip(times.tolist(), cart.tolist()):
-        lines.append(",".join(map(repr, [t, *x])))
-    return "\n".join(lines) + "\n"
+    return ",".join(["t", *traj.cart_names]) + "\n" + format_rows(np.column_stack([times, cart]))
