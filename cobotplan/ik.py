@@ -21,6 +21,10 @@ __all__ = ["IKResult", "base_targets", "clik", "joint_rates", "solve"]
 
 #: Pose error [m, rad] (norm of the SE(3) log) at which CLIK stops refining a sample.
 CLIK_TOLERANCE = 1e-10
+#: CLIK stops refining a sample whose error shrank by less than this factor in one Newton
+#: step: Newton converges quadratically on a reachable pose, so it has stalled on one out of
+#: reach (inside the shoulder's reach hole, or beyond the arm's reach).
+CLIK_STALL = 0.99
 #: Manipulability (|det J|) below which damping starts, and the largest damping factor.
 DAMPING_THRESHOLD = 1e-4
 DAMPING_MAX = 1e-2
@@ -38,7 +42,7 @@ class IKResult:
         iterations: Newton iterations over all samples.
         damped_samples: Samples solved with damping (near a singularity).
         seconds: Wall time [s].
-        method: ``clik`` or ``analytic``.
+        method: ``clik``, ``analytic``, or ``analytic+clik`` (closed form, CLIK across poses it cannot reach).
         flange: The flange poses of the rows in the arm's base (N, 4, 4) [m], when the solver
             computed them to check its rows (the closed form does), else None.
     """
@@ -73,8 +77,10 @@ def clik(robot: Robot, targets: np.ndarray, q_start: np.ndarray, max_iterations:
         for _ in range(max_iterations):
             pin.computeJointJacobians(m, d, q)
             err = pin.log6(pin.updateFramePlacement(m, d, fid).actInv(target)).vector
-            err_norm = float(np.linalg.norm(err))
+            last, err_norm = err_norm, float(np.linalg.norm(err))
             if err_norm < CLIK_TOLERANCE:
+                break
+            if err_norm > CLIK_STALL * last:  # stalled: the pose is out of reach
                 break
             total += 1
             jac = pin.getFrameJacobian(m, d, fid, local)
@@ -104,41 +110,67 @@ ANALYTIC_POSE_TOLERANCE = 1e-9
 
 
 def solve(robot: Robot, targets: np.ndarray, q_start: np.ndarray) -> IKResult:
-    """Arm joints along base-frame targets: closed form for UR arms, else CLIK.
+    """Arm joints along base-frame targets: closed form for UR arms wherever it reaches, else CLIK.
 
     The closed-form tracker (about 20x faster) is used when the arm fits the UR
-    kinematics; its rows are checked against the targets, and any doubt (unreachable
-    pose, large step, pose error) sends the segment to :func:`clik`. Long segments are
-    tracked in chunks of :data:`ANALYTIC_CHUNK` poses (each starting at the previous
-    chunk's last row), which bounds the memory of the 8-branch solutions.
+    kinematics, on every row whose pose it reaches; its rows are checked against the
+    targets. A stretch of poses it cannot reach (the flange inside the shoulder's reach
+    hole or beyond the arm's reach) is crossed by :func:`clik` from the last closed-form
+    row, and the closed form takes over again at the first reachable pose after it (the
+    nearest of its solutions to CLIK's row there). Any other doubt (a large step, a pose
+    error) sends the rest of the segment to :func:`clik`. Long segments are tracked in
+    chunks of :data:`ANALYTIC_CHUNK` poses (each starting at the previous chunk's last
+    row), which bounds the memory of the 8-branch solutions.
     """
     analytic = robot.analytic
-    if analytic is not None:
-        from .robot.ur import pose_errors
+    if analytic is None:
+        return clik(robot, targets, q_start)
+    from .robot.ur import pose_errors
 
-        started = time.perf_counter()
-        n = len(targets)
-        q = np.empty((n, 6))
-        q[0] = q_start
-        flange = np.empty((n, 4, 4))
-        worst = 0.0
-        trusted = True
-        for a in range(0, max(n - 1, 1), ANALYTIC_CHUNK):
-            b = min(n, a + ANALYTIC_CHUNK + 1)
-            part, step = analytic.track(targets[a:b], q[a])
-            if not (np.all(np.isfinite(part)) and step <= ANALYTIC_MAX_STEP and np.allclose(part[0], q[a], atol=1e-9)):
-                trusted = False
-                break
-            flange[a:b] = analytic.forward(part)
-            dp, dr = pose_errors(flange[a:b], targets[a:b])
-            worst = max(worst, float(dp.max()), float(dr.max()))
-            if worst > ANALYTIC_POSE_TOLERANCE:
-                trusted = False
-                break
-            q[a + 1:b] = part[1:]
+    started = time.perf_counter()
+    n = len(targets)
+    q = np.empty((n, 6))
+    q[0] = q_start
+    flange = np.empty((n, 4, 4))
+    flange[0] = analytic.forward(q[:1])[0]
+    worst, iterations, damped, crossed, crossings = 0.0, 0, 0, False, 0
+    k = 0  # last row filled
+    while k < n - 1:
+        b = min(n, k + ANALYTIC_CHUNK + 1)
+        part, _ = analytic.track(targets[k:b], q[k])
+        filled = np.isfinite(part).all(axis=1)
+        good = len(part) if filled.all() else int(np.argmin(filled))  # rows part[:good] reached
+        trusted = good >= 1 and (crossed or np.allclose(part[0], q[k], atol=1e-9))
+        if trusted and good > 1:
+            rows = part[:good]
+            fl = analytic.forward(rows)
+            dp, dr = pose_errors(fl, targets[k:k + good])
+            jumps = np.max(np.abs(np.diff(rows, axis=0)))
+            trusted = jumps <= ANALYTIC_MAX_STEP and max(float(dp.max()), float(dr.max())) <= ANALYTIC_POSE_TOLERANCE
+            if trusted:
+                worst = max(worst, float(dp.max()), float(dr.max()))
+                q[k:k + good], flange[k:k + good] = rows, fl
         if trusted:
-            return IKResult(q, worst, 0, 0, time.perf_counter() - started, "analytic", flange)
-    return clik(robot, targets, q_start)
+            crossed = False
+            k += good - 1
+            if good == len(part):
+                continue
+            # the poses from k + 1 on are out of the closed form's reach: CLIK across them
+            ahead = targets[k + 1:min(n, k + 1 + ANALYTIC_CHUNK)]
+            reach = np.isfinite(analytic.solve(ahead)).all(axis=2).any(axis=1)
+            last = k + (int(np.argmax(reach)) if reach.any() else len(ahead))  # last row out of reach
+            last += 1 if last < n - 1 else 0  # ... and the first one back in reach
+        else:  # a step or pose error the closed form cannot vouch for: CLIK from here to the end
+            last = n - 1
+        stretch = clik(robot, targets[k:last + 1], q[k])
+        q[k:last + 1] = stretch.joints
+        flange[k:last + 1] = analytic.forward(stretch.joints)
+        worst = max(worst, stretch.max_pose_error)
+        iterations += stretch.iterations
+        damped += stretch.damped_samples
+        k, crossed, crossings = last, True, crossings + 1
+    method = "analytic+clik" if crossings else "analytic"
+    return IKResult(q, worst, iterations, damped, time.perf_counter() - started, method, flange)
 
 
 def joint_rates(robot: Robot, arm: np.ndarray, rotations: np.ndarray, linear_world: np.ndarray,

@@ -203,9 +203,35 @@ def test_clik_out_of_reach_stays_finite_and_reports_the_error(ur10):
     n = 101
     targets = np.repeat(start.homogeneous[None], n, axis=0)
     targets[:, :3, 3] = start.translation + np.linspace(0.0, 1.0, n)[:, None] * np.array([2.0, 0.0, 0.0])
-    for res in (clik(ur10, targets, qa), solve(ur10, targets, qa)):
-        assert res.method == "clik"  # the closed form gives up on unreachable poses
+    reach = np.isfinite(ur10.analytic.solve(targets)).all(axis=2).any(axis=1)
+    assert reach[0] and not reach[-1]
+    for res, method in ((clik(ur10, targets, qa), "clik"), (solve(ur10, targets, qa), "analytic+clik")):
+        assert res.method == method  # the closed form hands the poses it cannot reach to CLIK
         assert np.all(np.isfinite(res.joints))
         actual = _fk_errors(ur10, res.joints, targets)
         assert actual.max() > 0.5  # 2 m along x is far out of a UR10's reach
         assert res.max_pose_error == pytest.approx(actual.max(), rel=0.05)
+        assert actual[:np.argmin(reach)].max() < 1e-9  # exact while the poses are in reach
+
+
+def test_solve_crosses_the_reach_hole_with_clik_and_is_exact_on_both_sides(ur10):
+    """A straight flange line through joint 1's axis: out of reach in the middle (the shoulder's
+    hole), in reach before and after. The closed form's rows are exact on both sides, CLIK's
+    rows across the hole are finite and off the pose by no more than the hole demands."""
+    qa = np.array([0.3, -1.2, 1.4, -1.7, 0.3, 0.5])
+    start = ur10.flange_in_base(qa)
+    n = 401
+    targets = np.repeat(start.homogeneous[None], n, axis=0)
+    p0 = start.translation
+    p1 = np.array([-p0[0], -p0[1], p0[2]])  # mirrored through the axis
+    targets[:, :3, 3] = p0 + np.linspace(0.0, 1.0, n)[:, None] * (p1 - p0)
+    reach = np.isfinite(ur10.analytic.solve(targets)).all(axis=2).any(axis=1)
+    out = np.flatnonzero(~reach)
+    assert reach[0] and reach[-1] and len(out) > 10 and np.all(np.diff(out) == 1)
+    res = solve(ur10, targets, qa)
+    assert res.method == "analytic+clik"
+    errors = _fk_errors(ur10, res.joints, targets)
+    assert np.all(np.isfinite(res.joints))
+    assert errors[:out[0]].max() < 1e-9 and errors[out[-1] + 1:].max() < 1e-9
+    assert errors[out].min() > 0  # the hole cannot be reached: CLIK's rows there miss it
+    assert res.max_pose_error == pytest.approx(errors.max(), rel=0.05)
