@@ -181,8 +181,9 @@ def region(motion: SegmentMotion, axis_xy: np.ndarray, radius: float, times: np.
 
 #: Sub-intervals per row interval of the check of the motion between rows.
 DENSE_SUBSTEPS = 8
-#: Most points of that check per segment (fewer sub-intervals for very fine grids).
-DENSE_POINTS = 2_000_000
+#: Most points of that check per segment: fewer sub-intervals for fine grids (from 62,500 rows
+#: on), whose rows are close enough that the bound is tight with two (a 1 kHz grid: 1 ms apart).
+DENSE_POINTS = 500_000
 
 
 def clearance_between(motion: SegmentMotion, axis_xy: np.ndarray, times: np.ndarray, cart: np.ndarray,
