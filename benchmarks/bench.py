@@ -23,7 +23,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")  # as cobotplan.cli.main does, before numpy is imported
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
@@ -255,7 +254,8 @@ def laws(repeat: int) -> None:
 
 def blas(runs: int) -> None:
     print("BLAS threads: the corridor in a child process with OPENBLAS_NUM_THREADS = 1 and = 2")
-    code = ("import sys; sys.path.insert(0, %r); import bench; print(bench.corridor_time(15))" % str(Path(__file__).parent))
+    code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench; "
+            "print(bench.corridor_time(15))")
     times = {1: [], 2: []}
     for _ in range(runs):
         for threads in (1, 2):
@@ -334,5 +334,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    json  # the module is importable by the BLAS section's child processes
     main()

@@ -6,10 +6,10 @@ loading the planner.
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 
 
-class Method(str, Enum):
+class Method(StrEnum):
     """Cart-law methods (``planner.method`` and ``--method``), the default first."""
 
     CORRIDOR = "corridor"
@@ -22,7 +22,7 @@ class Method(str, Enum):
 METHODS = tuple(m.value for m in Method)
 
 
-class Guess(str, Enum):
+class Guess(StrEnum):
     """Initial guesses of the variational method (``--initial-guess``), the default first."""
 
     ADMISSIBLE = "admissible"
@@ -30,7 +30,7 @@ class Guess(str, Enum):
     RAIL = "rail"
 
 
-class Units(str, Enum):
+class Units(StrEnum):
     """Units of a written CSV: ``si`` (s, m, rad) or ``deg`` (s, mm, deg)."""
 
     SI = "si"

@@ -42,9 +42,9 @@ import cobotplan.outputs.csv as export_mod
 from cobotplan.cli import app
 from cobotplan.errors import InputError
 from cobotplan.program import load_program
-from cobotplan.robot.dh import DH_MODELS as E_SERIES_MODELS
 from cobotplan.program import source as prog
 from cobotplan.robot import check_against_robot, robot_for, se3_to_pose
+from cobotplan.robot.dh import DH_MODELS as E_SERIES_MODELS
 from cobotplan.robot.model import _erd_urdf
 
 DATA = Path(__file__).resolve().parent / "data" / "bad"
@@ -1156,7 +1156,8 @@ def test_successful_run_replaces_the_output(tmp_path):
     (["plan", str(BASE_PATH), "--bogus"], "No such option"),
     (["check", str(BASE_PATH), "--method", "linear"], "No such option"),
     (["frobnicate"], "No such command"),
-    (["plan", str(BASE_PATH), "--method", "teleport"], "'teleport' is not one of 'corridor', 'variational', 'linear', 'redundant'"),
+    (["plan", str(BASE_PATH), "--method", "teleport"],
+     "'teleport' is not one of 'corridor', 'variational', 'linear', 'redundant'"),
 ])
 def test_usage_errors_exit_2(args, fragment):
     result = invoke(args)

@@ -457,8 +457,8 @@ def test_variational_law_improves_the_functional_and_keeps_the_ends():
 @pytest.mark.parametrize("t0, duration, step", [(0.0, 200.0, 200.0 / 5067), (3.3, 7.0, 0.3)])
 def test_linear_law(t0, duration, step):
     motion = _crossing_motion("quintic", duration=duration, step=step, cart=(0.5, 0.75), t0=t0)
-    law = solve_cart(CartProblem(SimpleNamespace(axis_xy=np.zeros(2)), (motion,), ((-9.0, 9.0),), (None,), (None,), 0.2),
-                     "linear")
+    law = solve_cart(CartProblem(SimpleNamespace(axis_xy=np.zeros(2)), (motion,), ((-9.0, 9.0),), (None,), (None,),
+                                 0.2), "linear")
     assert law.method == "linear"
     x = law.segments[0].positions
     assert x[0] == 0.5 and x[-1] == 0.75

@@ -317,7 +317,7 @@ def test_arc_distance_against_dense_sampling():
         got = prim.distance(pts)
         for p, g in zip(pts, got):
             k = int(np.argmin(np.linalg.norm(dense - p, axis=1)))
-            res = minimize_scalar(lambda x: float(np.linalg.norm(prim.position(np.array([x]))[0] - p)),
+            res = minimize_scalar(lambda x, prim=prim, p=p: float(np.linalg.norm(prim.position(np.array([x]))[0] - p)),
                                   bounds=(s[max(k - 1, 0)], s[min(k + 1, len(s) - 1)]), method="bounded",
                                   options={"xatol": 1e-12})
             want = min(res.fun, float(np.linalg.norm(dense[k] - p)))

@@ -24,7 +24,6 @@ from typer.testing import CliRunner
 
 from cobotplan.cli import app
 from cobotplan.errors import InputProblem
-from cobotplan.robot.dh import DH_MODELS as E_SERIES_MODELS
 from cobotplan.program import (
     CartSpec,
     Mount,
@@ -39,6 +38,7 @@ from cobotplan.program import (
     load_program,
 )
 from cobotplan.robot import check_against_robot, pose_to_se3, robot_for, se3_to_pose
+from cobotplan.robot.dh import DH_MODELS as E_SERIES_MODELS
 
 ROOT = Path(__file__).resolve().parent.parent
 

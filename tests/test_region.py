@@ -331,7 +331,7 @@ def _paper_tests_pass(x_rel, y_rel, cart_start, cart_end, r):
 
 def test_max_radius_is_the_supremum_of_passing_radii():
     rng = np.random.default_rng(5)
-    for trial in range(60):
+    for _trial in range(60):
         n = int(rng.integers(2, 40))
         x = np.cumsum(rng.normal(scale=0.05, size=n)) + rng.uniform(-0.5, 0.5)
         y = np.cumsum(rng.normal(scale=0.05, size=n)) + rng.uniform(-0.3, 0.3)

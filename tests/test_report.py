@@ -218,7 +218,8 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path):
 @pytest.mark.parametrize("args, message", [
     (["-o", "{tmp}/missing/r.html"], "folder '{tmp}/missing' does not exist"),
     (["-o", "{tmp}"], "it is a directory"),
-    (["-o", "{tmp}/r.html", "--method", "teleport"], "'teleport' is not one of 'corridor', 'variational', 'linear', 'redundant'"),
+    (["-o", "{tmp}/r.html", "--method", "teleport"],
+     "'teleport' is not one of 'corridor', 'variational', 'linear', 'redundant'"),
 ])
 def test_usage_errors_exit_2(tmp_path, args, message):
     args = [a.format(tmp=tmp_path) for a in args]

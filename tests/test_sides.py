@@ -249,7 +249,7 @@ def _run_dp(monkeypatch, blobs, allowed, costs, turns, residual=0.0):
 def test_dp_matches_brute_force(monkeypatch):
     rng = np.random.default_rng(7)
     checked_found = checked_missing = 0
-    for trial in range(300):
+    for _trial in range(300):
         nb = int(rng.integers(0, 9))
         blobs = []
         for b in range(nb):
@@ -287,7 +287,7 @@ def test_dp_explicit_turns_override_the_taught_ones(monkeypatch):
     """``turns=`` asks for another winding: the cheapest sides realising it, whatever the
     taught joints say (even a residual that would otherwise be rejected)."""
     rng = np.random.default_rng(8)
-    for trial in range(100):
+    for _trial in range(100):
         nb = int(rng.integers(1, 7))
         blobs = [Blob(10 * b + 1, 10 * b + 5, int(rng.choice([-1, 1, 0])), None) for b in range(nb)]
         allowed = [(True, bool(rng.random() < 0.8)) for _ in blobs]
@@ -295,7 +295,8 @@ def test_dp_explicit_turns_override_the_taught_ones(monkeypatch):
         want = int(rng.integers(-2, 3))
         index = {blob.first: b for b, blob in enumerate(blobs)}
         monkeypatch.setattr(sides, "taught_turn", lambda robot, motion: 2 * math.pi * 7 + 1.3)
-        monkeypatch.setattr(sides, "side_cost", lambda reg, blob, side, a, b: costs[index[blob.first]][side])
+        monkeypatch.setattr(sides, "side_cost",
+                            lambda reg, blob, side, a, b, costs=costs, index=index: costs[index[blob.first]][side])
         monkeypatch.setattr(sides, "reference_law", lambda *args, **kw: np.zeros(3))
         reg = SimpleNamespace(azimuth_change=lambda cart: 0.0)
         motion = SimpleNamespace(q_start=np.zeros(7), q_end=np.zeros(7))
@@ -331,7 +332,7 @@ def test_dp_with_real_costs_on_synthetic_blobs(monkeypatch):
         reference = sides.reference_law(reg, blobs, xs, xe)
         base = reg.azimuth_change(reference)
         for turns in range(-2, 3):
-            monkeypatch.setattr(sides, "taught_turn", lambda robot, motion, t=turns: base + 2 * math.pi * t)
+            monkeypatch.setattr(sides, "taught_turn", lambda robot, motion, t=turns, base=base: base + 2 * math.pi * t)
             motion = SimpleNamespace(q_start=np.r_[xs, np.zeros(6)], q_end=np.r_[xe, np.zeros(6)])
             choice = sides.choose_sides(None, motion, reg, blobs, RAIL, allowed)
             best = _brute_force(blobs, allowed, costs, turns)

@@ -1,5 +1,6 @@
 """The cart-law stage: one problem (:class:`CartProblem`), one answer (:class:`CartLaw` or a
-:class:`~cobotplan.findings.Finding`), one module per method, chosen by :func:`solve` (the corridor on two axes: :mod:`.planar`).
+:class:`~cobotplan.findings.Finding`), one module per method, chosen by :func:`solve` (the corridor
+on two axes: :mod:`.planar`).
 
 Beside the laws: :mod:`.region` (the non-admissible region λ±(t) and the paper's
 verdicts), :mod:`.branches` (which side of each piece of the region the taught joints

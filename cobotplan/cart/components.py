@@ -179,7 +179,7 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
     linear = np.interp(t, [t[0], t[-1]], [cart_start, cart_end])
     dt = np.diff(t, prepend=t[0])
     nodes = []  # per stretch: list of (x_rep (len,), cost, turn)
-    for s_i, (a, b) in enumerate(stretches):
+    for a, b in stretches:
         per = []
         for gi in range(int(g.count[a])):
             lo, hi = g.lo[a:b + 1, gi], g.hi[a:b + 1, gi]
@@ -232,8 +232,9 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
         k, cause = _wall(obstacles, g, stretches, best, end)
         cause = _disconnecting(obstacles, cart_start, cart_end) or cause
         return Choice(nan, nan, False, cause,
-                      f"no admissible cart law joins the taught cart positions {cart_start:.4f} m and {cart_end:.4f} m: "
-                      f"at t = {t[k]:.3f} s the {_cause_name(cause)} stands between them", (), float(t[k]))
+                      f"no admissible cart law joins the taught cart positions {cart_start:.4f} m and "
+                      f"{cart_end:.4f} m: at t = {t[k]:.3f} s the {_cause_name(cause)} stands between them", (),
+                      float(t[k]))
     want = taught_turn + (0.0 if turns is None else 2 * math.pi * turns)
     options = sorted((abs(turn - want), cost, turn, key) for key, (cost, turn, _b) in final.items())
     miss, cost, turn, key = options[0]

@@ -74,8 +74,9 @@ def arm_obstacles(problem, j: int, times: np.ndarray, full: bool = True) -> ArmO
             value = abs(math.sin(float(q[1 + joint])))
             if value < math.sin(band):
                 return Finding(motion.index, reason,
-                               f"{reason}: waypoint '{name}' is taught with |sin q{joint + 1}| = {value:.4f}, inside the "
-                               f"{key} band (|sin q{joint + 1}| >= sin({band:g} rad) = {math.sin(band):.4f})",
+                               f"{reason}: waypoint '{name}' is taught with |sin q{joint + 1}| = {value:.4f}, "
+                               f"inside the {key} band (|sin q{joint + 1}| >= sin({band:g} rad) = "
+                               f"{math.sin(band):.4f})",
                                motion.t0 if q is motion.q_start else motion.t1)
     branch = None if kin is None else arm.branch_of(kin, motion.q_start[1:])
     # the wider berth the planner keeps from the axis for joint speeds applies to the reach hole too

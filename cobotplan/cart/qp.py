@@ -273,7 +273,7 @@ def _solve(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int) -
     cut = [(kd - k, np.concatenate((fixed[fixed >= k], fixed[fixed + k < n] + k))) for k in range(1, kd + 1)]
     scale = 1.0 + float(np.max(np.abs(h[np.abs(h) < _INACTIVE]), initial=0.0))
     it, converged = 0, False
-    for it in range(1, max_iterations + 1):
+    for it in range(1, max_iterations + 1):  # noqa: B007 (the count is returned after the loop)
         r_d = hess_mul(x) + gradient + system.transpose(z)
         r_d[~free] = 0.0
         r_p = system.apply(x) + s - h
@@ -292,7 +292,7 @@ def _solve(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int) -
         if factor is None:  # not positive definite to working precision: stop where we are
             break
 
-        def direction(rc_over_s, factor=factor, w=w, r_d=r_d, r_p=r_p):
+        def direction(rc_over_s, factor=factor, w=w, r_d=r_d, r_p=r_p, s=s, z=z):
             """Newton step for the complementarity residual r_c, passed as r_c / s."""
             rhs = -r_d - system.transpose(w * r_p - rc_over_s)
             rhs[fixed] = 0.0
@@ -301,7 +301,7 @@ def _solve(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int) -
             ds = -s * (rc_over_s + dz) / z
             return dx, ds, dz
 
-        def step_length(ds, dz):
+        def step_length(ds, dz, s=s, z=z):
             """Largest step in (0, 1] keeping s and z positive."""
             ratio = np.divide(-s, ds, out=np.full(m, np.inf), where=ds < 0)
             ratio_z = np.divide(-z, dz, out=np.full(m, np.inf), where=dz < 0)
