@@ -226,7 +226,7 @@ def _reach_hints(plan: Plan, j: int) -> list[str]:
     flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
     lo, hi = problem.rail
     wide = (lo - REACH_SEARCH, hi + REACH_SEARCH)
-    found = arm.forbidden_intervals(robot, flange, arm.branch_of(robot.analytic, motion.arm_start), problem.wrist,
+    found = arm.forbidden_intervals(robot, flange, int(arm.branch_of(robot.analytic, motion.arm_start)), problem.wrist,
                                     problem.elbow, rail=wide)
     free = [part for p, q in _complement(found.lower[0], found.upper[0], wide)
             for part in ((p, min(q, lo)), (max(p, hi), q)) if part[1] > part[0]]  # its parts off the rail
@@ -381,7 +381,7 @@ def _band_hints(plan: Plan, j: int, reason: Reason) -> list[str]:
         positions, rotations = motion.pose_at(np.array([t]))
         flange = np.eye(4)[None].repeat(1, axis=0)
         flange[:, :3, :3], flange[:, :3, 3] = rotations, positions
-        found = arm.forbidden_intervals(robot, flange, arm.branch_of(robot.analytic, q[problem.axes:]),
+        found = arm.forbidden_intervals(robot, flange, int(arm.branch_of(robot.analytic, q[problem.axes:])),
                                         problem.wrist, problem.elbow, rail=problem.rail)
         free = _complement(found.lower[0], found.upper[0], problem.rail)
         where = " or ".join(f"[{lo:.4f}, {hi:.4f}] m" for lo, hi in free)
@@ -441,8 +441,10 @@ def _least_duration(plan: Plan, j: int) -> float | None:
         seg = plan_prepared(changed, robot, motions, "corridor").segments[j]
         return True if seg.ok else (False if seg.reason == Reason.JOINT_LIMITS else None)
 
-    low = float(program.waypoints[j + 1].duration)
-    high = low * plan.segments[j].measurement.max_joint_speed_ratio * 1.02
+    duration, measured = program.waypoints[j + 1].duration, plan.segments[j].measurement
+    assert duration is not None and measured is not None  # a later waypoint's; a segment too fast was measured
+    low = float(duration)
+    high = low * measured.max_joint_speed_ratio * 1.02
     for _ in range(6):
         verdict = passes(high)
         if verdict is None:
@@ -478,7 +480,7 @@ def _warnings(robot: Robot, motion: SegmentMotion, joints: np.ndarray) -> list[s
     for i, k in enumerate(rows):
         jac = pin.computeFrameJacobian(m, d, joints[k, robot.axes:], robot.flange_id, pin.ReferenceFrame.LOCAL)
         sigma[i] = np.linalg.svd(jac, compute_uv=False)[-1]
-    out = []
+    out: list[str] = []
     low = sigma < NEAR_SINGULAR_SIGMA
     if not low.any():
         return out

@@ -14,12 +14,15 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from . import __version__
 from .options import Guess, Method, Units
+
+if TYPE_CHECKING:  # rich's progress bar is imported when one is shown
+    from rich.progress import Progress, TaskID
 
 EXIT_OK, EXIT_FINDINGS, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 #: Work that takes longer than this [s] gets a progress bar (on a terminal).
@@ -147,7 +150,9 @@ class _Progress:
     """A progress bar on stderr, shown only once work has taken over a second (on a terminal)."""
 
     def __init__(self, out: Out, label: str):
-        self.out, self.label, self.started, self.bar, self.task = out, label, time.perf_counter(), None, None
+        self.out, self.label, self.started = out, label, time.perf_counter()
+        self.bar: Progress | None = None
+        self.task: TaskID | None = None
 
     def __call__(self, done: float, total: float, label: str | None = None) -> None:
         if self.bar is None:
@@ -159,6 +164,7 @@ class _Progress:
             self.bar = Progress(console=self.out.console(), transient=True)
             self.bar.start()
             self.task = self.bar.add_task(self.label, total=total)
+        assert self.task is not None  # added with the bar
         self.bar.update(self.task, completed=done, total=total, description=label or self.label)
 
     def writing(self, done: int, total: int) -> None:
@@ -489,7 +495,7 @@ def export(
              "give a standard digital output 0..7, or none"),
             ("--cart-delay", lambda: ur.check_cart_delay(delay), "e.g. --cart-delay 0.1"),
             ("--max-points", lambda: ros2_out.check_max_points(max_points), "e.g. --max-points 1000"),
-            ("--rail-joint", lambda: [ros2_out.check_joint_name(name) for name in rail_names or ()],
+            ("--rail-joint", lambda: list(map(ros2_out.check_joint_name, rail_names or ())),
              "e.g. --rail-joint rail, or --rail-joint rail_x,rail_y on two cart axes"),
             ("--topic", lambda: ros2_out.check_topic(topic), f"e.g. --topic {ros2_out.DEFAULT_TOPIC}"),
         ]

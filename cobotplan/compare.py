@@ -23,11 +23,15 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .bounds import WAYPOINT_TOLERANCE
 from .errors import InputError, InputProblem
 from .plan import METHODS, Plan, plan_program
 from .program import Program
+
+if TYPE_CHECKING:  # rich is imported where the table is made
+    from rich.console import JustifyMethod
 
 #: Methods compared by default, in the paper's order of presentation plus ours.
 DEFAULT_METHODS = ("linear", "redundant", "variational", "corridor")
@@ -76,7 +80,7 @@ class MethodResult:
 
     def as_json(self) -> dict:
         """The JSON figures (NaN -> None); on two axes also ``cart_speed_ratios``, per axis name."""
-        doc = {
+        doc: dict[str, object] = {
             "method": self.method,
             "min_clearance": _json_float(self.min_clearance),
             "avoids_singularity": bool(self.avoids_singularity),
@@ -144,10 +148,11 @@ def measure_plan(plan: Plan, radius: float,
     """
     names = plan.robot.cart_names
     limits = _per_axis_limits(cart_max_velocity, len(names))
-    measured = [seg.measurement for seg in plan.segments]
-    if not measured or any(m is None or len(m.times) == 0 for m in measured):
+    found = [seg.measurement for seg in plan.segments]
+    if not found or any(m is None or len(m.times) == 0 for m in found):
         return MethodResult(plan.method, _NAN, False, _NAN, False, _NAN, _NAN, _NAN, plan.seconds, False,
                             _messages(plan), plan, names, (_NAN,) * len(names))
+    measured = [m for m in found if m is not None]  # all of them, as just checked
     ratios = [m.max_joint_speed_ratio for m in measured]
     axis_ratios = tuple(max(float(m.cart_speeds[a]) / limit for m in measured) if limit else _NAN
                         for a, limit in enumerate(limits))
@@ -230,9 +235,10 @@ def compare_table(comparison: Comparison):
                   title_justify="left")
     names = comparison.methods[0].cart_names if comparison.methods else ("cart",)
     planar = len(names) > 1
-    columns = [("method", "left"), ("min clearance m", "right"), ("avoids r_C", "center"),
-               ("max waypoint err m|rad", "right"), ("reaches taught", "center"),
-               ("max path err mm", "right"), ("max joint speed / limit", "right")]
+    columns: list[tuple[str, JustifyMethod]] = [
+        ("method", "left"), ("min clearance m", "right"), ("avoids r_C", "center"),
+        ("max waypoint err m|rad", "right"), ("reaches taught", "center"),
+        ("max path err mm", "right"), ("max joint speed / limit", "right")]
     if planar:  # each axis against its own limit
         columns += [(f"{name} speed / limit", "right") for name in names]
     columns += [("cart travel m" if not planar else f"{','.join(names)} path m", "right"), ("time s", "right")]

@@ -115,6 +115,7 @@ class Primitive:
         s = np.asarray(s, dtype=float)
         if not self.is_arc:
             return self.start + s[:, None] * (self.end - self.start)
+        assert self.normal is not None  # an arc has its plane's normal
         u = self.start - self.center  # in the arc's plane, so Rodrigues reduces to cos/sin
         angle = (s * self.sweep)[:, None]
         return self.center + np.cos(angle) * u + np.sin(angle) * np.cross(self.normal, u)
@@ -124,6 +125,7 @@ class Primitive:
         s = np.asarray(s, dtype=float)
         if not self.is_arc:
             return np.broadcast_to(self.end - self.start, (len(s), 3)).copy()
+        assert self.normal is not None  # an arc has its plane's normal
         u = self.start - self.center
         angle = (s * self.sweep)[:, None]
         return self.sweep * (np.cos(angle) * np.cross(self.normal, u) - np.sin(angle) * u)
@@ -135,6 +137,7 @@ class Primitive:
             d = self.end - self.start
             s = np.clip((p - self.start) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
             return np.linalg.norm(p - (self.start + s[:, None] * d), axis=1)
+        assert self.normal is not None  # an arc has its plane's normal
         rel = p - self.center
         height = rel @ self.normal
         inplane = rel - height[:, None] * self.normal

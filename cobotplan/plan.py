@@ -206,6 +206,7 @@ def prepare(program: Program) -> tuple[Robot, list[SegmentMotion]]:
     times = program.times
     for j in range(1, len(program.waypoints)):
         a, b = program.waypoints[j - 1], program.waypoints[j]
+        assert b.move is not None and b.duration is not None  # the schema requires them after the first waypoint
         try:
             motion = segment_motion(j, a.name, b.name, a.joints, b.joints, poses[j - 1], poses[j], b.move, b.via,
                                     b.timing_law, times[j - 1], b.duration, program.planner.step, tcp)
@@ -379,8 +380,9 @@ def plan_prepared(program: Program, robot: Robot, motions: list[SegmentMotion], 
     segments, problem = _plan_all(program, robot, problem, method, steps)
     trajectory, rate = None, None
     if all(s.ok for s in segments):
-        trajectory = join_segments([(s.motion.times, s.joints) for s in segments], robot.joint_names,
-                                   robot.cart_names)
+        rows = [(s.motion.times, s.joints) for s in segments if s.joints is not None]
+        assert len(rows) == len(segments)  # a segment without findings has its joints
+        trajectory = join_segments(rows, robot.joint_names, robot.cart_names)
         if rate_hz is not None:
             trajectory, rate = _at_rate(program, robot, segments, float(rate_hz), velocities, steps, method)
             if rate.findings:
@@ -410,6 +412,7 @@ def speed_jumps(robot: Robot, segments: list[SegmentPlan]) -> list[tuple[int, st
         assert ref is not None
         if (before is not None and before.joints is None) or (after is not None and after.joints is None):
             continue
+        assert ref.joints is not None  # ref is before or after
         q = ref.joints[0] if after is not None else ref.joints[-1]
         k = ref.motion.axes
         cart = np.zeros(1) if k == 1 else np.zeros((1, k))
@@ -427,7 +430,7 @@ def speed_jumps(robot: Robot, segments: list[SegmentPlan]) -> list[tuple[int, st
         jump = np.abs(rates[1] - rates[0])
         k = int(np.argmax(jump))
         if jump[k] > SPEED_JUMP_TOLERANCE:
-            name = after.motion.start_name if after is not None else before.motion.end_name
+            name = after.motion.start_name if after is not None else ref.motion.end_name  # ref: before
             when = ref.motion.t0 if after is not None else ref.motion.t1
             out.append((ref.motion.index, f"at waypoint {name} (t = {when:g} s) the taught timing makes the "
                         f"flange's velocity jump: {robot.joint_names[k]} changes speed by {jump[k]:.3g} rad/s in no "
@@ -485,12 +488,13 @@ def _at_rate(program: Program, robot: Robot, segments: list[SegmentPlan], rate: 
         motion, law = seg.motion, seg.cart
         assert law is not None
         lo_t, hi_t = wp_times[j - 1], wp_times[j]
-        k_lo = grid[j - 1] + 1 if grid[j - 1] is not None else math.ceil(lo_t * rate)
-        k_hi = grid[j] - 1 if grid[j] is not None else math.floor(hi_t * rate)
+        g_lo, g_hi = grid[j - 1], grid[j]
+        k_lo = g_lo + 1 if g_lo is not None else math.ceil(lo_t * rate)
+        k_hi = g_hi - 1 if g_hi is not None else math.floor(hi_t * rate)
         interior = np.arange(k_lo, k_hi + 1) / rate
         interior = interior[(interior > lo_t) & (interior < hi_t)]
         last = j == len(segments)
-        closing = grid[j] is not None or last  # a row at this segment's end waypoint
+        closing = g_hi is not None or last  # a row at this segment's end waypoint
         merged = np.concatenate((motion.times, interior))
         order = np.argsort(merged, kind="stable")
         merged = merged[order]
@@ -505,7 +509,7 @@ def _at_rate(program: Program, robot: Robot, segments: list[SegmentPlan], rate: 
         new_idx = where[len(motion.times):]
         seg_rows, seg_times = solved[new_idx], interior
         if closing:
-            seg_times = np.append(seg_times, end if last else grid[j] / rate)
+            seg_times = np.append(seg_times, end if last or g_hi is None else g_hi / rate)  # g_hi set unless last
             seg_rows = np.vstack([seg_rows, motion.q_end])
             new_idx = np.append(new_idx, len(merged) - 1)
         else:

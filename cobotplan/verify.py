@@ -334,7 +334,7 @@ def branch_geometry(robot: Robot, motion: SegmentMotion, t: np.ndarray, cart: np
     x = cart if motion.axes == 1 else cart[:, 0]
     flange = np.zeros((len(t), 4, 4))
     flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
-    return arm.arm_geometry(robot, flange, arm.branch_of(robot.analytic, motion.arm_start)), x
+    return arm.arm_geometry(robot, flange, int(arm.branch_of(robot.analytic, motion.arm_start))), x
 
 
 def _taught_branch(robot: Robot, motion: SegmentMotion, t: np.ndarray, cart: np.ndarray

@@ -863,7 +863,7 @@ def _isolate(coef: np.ndarray, a: np.ndarray, b: np.ndarray):
     """
     item = np.arange(len(coef))
     lo, hi = a.astype(float).copy(), b.astype(float).copy()
-    found = ([], [], [], [])
+    found: tuple[list[np.ndarray], ...] = ([], [], [], [])
     while len(item):
         neg = coef < 0.0
         changes = np.count_nonzero(neg[:, 1:] != neg[:, :-1], axis=1)

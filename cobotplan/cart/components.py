@@ -32,6 +32,10 @@ from ..findings import Reason
 #: same configuration (anything larger: the taught joints are off by a fraction of a turn).
 TURN_RESIDUAL_TOLERANCE = 0.5
 
+#: A state of :func:`choose`'s dynamic programme: (cost, turn [rad], back), ``back`` the state it
+#: came from as (gap, cost, turn) at the stretch before, None at the first stretch.
+_Entry = tuple[float, float, tuple[int, float, float] | None]
+
 
 @dataclass(frozen=True)
 class Obstacles:
@@ -203,8 +207,7 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
             row.append(float(np.sum(_wrap(np.diff(ang)))))
         inside.append(row)
     # -- dynamic programme over stretches: state (gap, whole turns relative to the first) -----
-    Entry = tuple  # (cost, turn, back)
-    best: list[dict[int, dict[int, Entry]]] = [dict() for _ in stretches]
+    best: list[dict[int, dict[int, _Entry]]] = [dict() for _ in stretches]
     best[0][start] = {0: (nodes[0][start][1], inside[0][start], None)}
     ref: list[dict[int, float]] = [dict() for _ in stretches]
     ref[0][start] = inside[0][start]
@@ -253,7 +256,9 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
     chosen = [end]
     entry = final[key]
     for s_i in range(len(stretches) - 1, 0, -1):
-        gi_prev, cost_prev, turn_prev = entry[2]
+        back = entry[2]
+        assert back is not None  # every state after the first stretch's came from one before it
+        gi_prev, cost_prev, turn_prev = back
         chosen.append(gi_prev)
         entry = next(e for e in best[s_i - 1][gi_prev].values() if e[0] == cost_prev and e[1] == turn_prev)
     chosen.reverse()

@@ -148,8 +148,9 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0, full: bool = True
             checked on the law (:func:`.obstacles.violated`).
     """
     motion, times = problem.motions[j], problem.grids[j]
-    if problem.verdicts[j] is not None:
-        return problem.verdicts[j]
+    verdict = problem.verdicts[j]
+    if verdict is not None:
+        return verdict
     seg = problem.segment(j)
     keep = seg.keep_radius
     vmax = problem.max_velocity

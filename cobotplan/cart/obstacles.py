@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -20,6 +21,9 @@ import pinocchio as pin
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
 from ..robot import Robot
+
+if TYPE_CHECKING:  # .arm is imported where it is used
+    from .arm import ArmGeometry, ArmIntervals
 
 
 @dataclass(frozen=True)
@@ -35,9 +39,9 @@ class ArmObstacles:
     lower: np.ndarray
     upper: np.ndarray
     causes: tuple[Reason, ...]
-    lazy: object | None = None
+    lazy: ArmIntervals | None = None
     margin: float = 0.0
-    geometry: object | None = None
+    geometry: ArmGeometry | None = None
 
 
 #: Extra distance [m] the wrist centre keeps from the inner reach hole's edge, where the two
@@ -78,7 +82,7 @@ def arm_obstacles(problem, j: int, times: np.ndarray, full: bool = True) -> ArmO
                                f"inside the {key} band (|sin q{joint + 1}| >= sin({band:g} rad) = "
                                f"{math.sin(band):.4f})",
                                motion.t0 if q is motion.q_start else motion.t1)
-    branch = None if kin is None else arm.branch_of(kin, motion.q_start[1:])
+    branch = None if kin is None else int(arm.branch_of(kin, motion.q_start[1:]))
     # the wider berth the planner keeps from the axis for joint speeds applies to the reach hole too
     margin = REACH_MARGIN + problem.segment(j).keep_radius - problem.clearance
     lazy = not full and kin is not None
@@ -131,7 +135,7 @@ def turn_measure(problem, j: int, times: np.ndarray, geometry=None):
 
         return azimuth, taught_turn(robot, motion)
     if geometry is None:
-        geometry = arm.arm_geometry(robot, _flange_poses(motion, times), arm.branch_of(kin, motion.q_start[1:]))
+        geometry = arm.arm_geometry(robot, _flange_poses(motion, times), int(arm.branch_of(kin, motion.q_start[1:])))
 
     def angle(k, x):
         return geometry.shoulder_angle(np.asarray(x, dtype=float), samples=np.asarray(k))

@@ -316,6 +316,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | F
             return _segment_finding(motion, Reason.RAIL, f"at t = {times[k]:.3f} s the region round the flange "
                                     f"covers every corner of the travel [{x_lo:g}, {x_hi:g}] x [{y_lo:g}, {y_hi:g}] m",
                                     float(times[k]))
+        assert wrist_radius is not None  # the flange's disk alone leaves a free direction unless it covers the box
         return _segment_finding(motion, Reason.REACH, f"at t = {times[k]:.3f} s every carriage position in the travel "
                                 f"puts the flange within {radius[k]:.4f} m or the wrist centre within "
                                 f"{wrist_radius[k]:.4f} m of joint 1's axis", float(times[k]))
@@ -327,11 +328,13 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | F
         return _segment_finding(motion, Reason.REACH, "a taught end puts the wrist centre within the reach margin of "
                                 "joint 1's axis", float(times[0]))
     if not found.turns:
+        assert found.stuck is not None  # set when no class joins the ends
         return _no_class(problem, motion, times, found.stuck, box_lo, box_hi, radius, offset is not None)
     extra_turns = 0 if problem.turns is None or problem.turns[j] is None else int(problem.turns[j])
     ns = np.arange(-MAX_TURNS, MAX_TURNS + 1)
     lifts = np.array([found.lift(int(n)) for n in ns])
     if robot.analytic is not None:
+        assert offset is not None and offset_radius is not None  # the wrist centre's disk of a UR arm
         far = float(np.max(np.maximum(radius, np.linalg.norm(offset, axis=1) + offset_radius))) * 1.5 + 0.05
         turns_of = _class_turns(robot, motion, start, end, found.theta_start, lifts, far)
         taught = float(motion.q_end[2] - motion.q_start[2])
@@ -366,7 +369,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | F
     u = np.column_stack([np.cos(theta), np.sin(theta)])
     entry, leave = ray_box(box_lo, box_hi, u[:, None, :])
     entry, leave = entry[:, 0], leave[:, 0]
-    if offset is None:
+    if offset is None or offset_radius is None:  # both None or both given
         exit_ = radius
     else:
         exit_ = exit_radius(u[:, None, :], radius, offset, offset_radius)[:, 0]
@@ -538,7 +541,7 @@ def _disk_rows(data: _Run, cart: np.ndarray) -> list[Rows]:
     rows = []
     for centre, radius, near in ((data.centre, data.radius, data.near), (data.wrist, data.wrist_radius,
                                                                        data.near_wrist)):
-        if centre is None or not near.any():
+        if centre is None or radius is None or near is None or not near.any():  # the wrist's: all or none
             continue
         rho = centre[near] - cart[near]
         u = rho / np.linalg.norm(rho, axis=1)[:, None]

@@ -169,10 +169,13 @@ def _lapack():
                         if (folder / f"_flapack{suffix}").is_file())
             loader = importlib.machinery.ExtensionFileLoader(name, str(path))
             spec = importlib.util.spec_from_file_location(name, path, loader=loader)
+            assert spec is not None  # None only when no loader is given or found
             module = importlib.util.module_from_spec(spec)
             loader.exec_module(module)
         except (ImportError, StopIteration, OSError):
-            from scipy.linalg import lapack as module
+            from scipy.linalg import lapack
+
+            module = lapack
     return module.dpbtrf, module.dpbtrs
 
 

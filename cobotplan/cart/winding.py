@@ -130,6 +130,8 @@ def free_arcs(lo: np.ndarray, hi: np.ndarray, radius: np.ndarray, offset: np.nda
     m = len(lo)
     if offset is None:
         offset, offset_radius = np.zeros((m, 2)), np.zeros(m)
+    elif offset_radius is None:
+        raise ValueError("free_arcs: an offset disk needs its offset_radius")
     corners = np.column_stack([np.arctan2(y[:, 1], x[:, 0]) for x in (lo, hi) for y in (lo, hi)])
     cand = [corners, _circle_edge_angles(lo, hi, np.zeros((m, 2)), radius)]
     if np.any(offset_radius > 0.0):

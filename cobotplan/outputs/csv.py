@@ -136,6 +136,8 @@ def write_atomic(path: Path, text: str | Iterable[str], progress=None, total: in
     Raises:
         OSError: the folder is missing or not writable (the caller reports it).
     """
+    size: int | None
+    count: list[int] | None  # characters written after each piece
     if isinstance(text, str):
         pieces: Iterable[str] = (text[a:a + WRITE_CHUNK] for a in range(0, len(text), WRITE_CHUNK))
         size = len(text)

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..cart import Guess, SegmentLaw
 from ..cart.region import region
+from ..findings import Reason
 from ..plan import Plan, SegmentPlan
 from ..verify import Bounds
 
@@ -148,7 +149,7 @@ def _draw_cart_law(ax, plan: Plan, color=LAW_COLOR, label: str | None = None, **
 
 
 def _rail_limits(ax, plan: Plan) -> None:
-    lo, hi = plan.program.cart.limits
+    lo, hi = plan.program.cart.travel[0]  # one axis here
     pad = 0.05 * (hi - lo)
     ax.set_ylim(lo - pad, hi + pad)
     for y in (lo, hi):
@@ -592,7 +593,7 @@ def _segment_axes(title: str, panels: int = 1, height: float = 2.6, legend_right
     return fig, axes
 
 
-def _mark_failure(ax, failing: float | None, reason: str | None) -> None:
+def _mark_failure(ax, failing: float | None, reason: Reason | None) -> None:
     if failing is not None:
         ax.axvline(failing, color=FAIL_COLOR, linewidth=1.2, linestyle="-.",
                    label=f"failing instant ({reason})" if reason else "failing instant")
@@ -634,7 +635,7 @@ def segment_region_figure(plan: Plan, seg: SegmentPlan, cart: np.ndarray | None 
     if plan.robot.axes > 1:
         return _segment_two_axis_figure(plan, seg, cart, failing)
     program, m = plan.program, seg.motion
-    rail = (float(program.cart.limits[0]), float(program.cart.limits[1]))
+    rail = (float(program.cart.travel[0][0]), float(program.cart.travel[0][1]))
     fig, (ax,) = _segment_axes(f"{seg.label}: region and cart law ({plan.method})", height=3.0, legend_right=True)
     r_c = float(program.singularity.radius)
     keep = Bounds.of(program).clearance

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from rich.markup import escape
 from rich.table import Table
 
 from ..plan import Plan
+
+if TYPE_CHECKING:
+    from rich.console import JustifyMethod
 
 
 def _fmt(value: float, spec: str = ".4f") -> str:
@@ -17,10 +22,11 @@ def plan_table(plan: Plan, verbose: bool = False) -> Table:
     (``verbose``: also the cart solver's iterations and the IK method)."""
     table = Table(title=escape(f"{plan.program.display_name}: {plan.method} on {plan.robot.name}"),
                   title_justify="left")
-    for col, just in (("seg", "right"), ("from -> to", "left"), ("method", "left"),
-                      ("min clearance m", "right"), ("between rows m", "right"),
-                      ("end joint err", "right"), ("path err mm", "right"), ("samples", "right"),
-                      ("solve s", "right"), ("status", "left")) + ((("solver", "left"),) if verbose else ()):
+    columns: tuple[tuple[str, JustifyMethod], ...] = (
+        ("seg", "right"), ("from -> to", "left"), ("method", "left"), ("min clearance m", "right"),
+        ("between rows m", "right"), ("end joint err", "right"), ("path err mm", "right"), ("samples", "right"),
+        ("solve s", "right"), ("status", "left")) + ((("solver", "left"),) if verbose else ())
+    for col, just in columns:
         table.add_column(col, justify=just)
     for seg in plan.segments:
         m = seg.measurement

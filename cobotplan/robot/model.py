@@ -354,6 +354,7 @@ def load_robot(model: str | None, urdf: str | None, flange: str, mount: pin.SE3,
     if model is not None:
         path, label = _erd_urdf(model), model
     else:
+        assert urdf is not None  # exactly one of model and urdf, checked above
         path = Path(urdf)
         if not path.is_absolute() and base_dir is not None:
             path = base_dir / path

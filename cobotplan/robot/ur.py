@@ -260,6 +260,7 @@ class URKinematics:
             A[:, 2, 3] = d[i]
             A[:, 3, 3] = 1.0
             out = A if out is None else out @ A
+        assert out is not None  # the product of the six joints' transforms
         return out
 
     def forward(self, q) -> np.ndarray:
