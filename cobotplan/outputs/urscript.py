@@ -82,8 +82,8 @@ import numpy as np
 
 from ..plan import Trajectory
 from ..robot import Robot
-from .decimate import DEFAULT_BOUND, Bound, BoundNotMet, Decimation, Deviation, Reference, decimate
 from .csv import format_rows
+from .decimate import DEFAULT_BOUND, Bound, BoundNotMet, Decimation, Deviation, Reference, decimate
 
 #: servoj's documented ranges (URScript manual): lookahead_time [s] and gain.
 LOOKAHEAD_RANGE = (0.03, 0.2)
