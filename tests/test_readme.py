@@ -281,7 +281,9 @@ def test_setup_has_the_two_commands():
     assert install == "python3 -m pip install -e ."
     assert job in {s.command for e in EXAMPLES for s in e.steps}
     assert commands[1] == "python3 -m pip install -e '.[test]' && python3 -m pytest"
-    assert "python3 -m pip install -e '.[test]' && python3 -m pytest" in (ROOT / ".ci" / "run").read_text()
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()  # CI: that install, lint, then exactly that test run
+    assert ci.index("python3 -m pip install -e '.[test]'") < ci.index("python3 -m ruff check .") \
+        < ci.index("python3 -m mypy cobotplan") < ci.index("python3 -m pytest")
 
 
 def yaml_programs() -> list[tuple[int, str]]:
