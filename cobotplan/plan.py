@@ -393,6 +393,8 @@ def plan_prepared(program: Program, robot: Robot, motions: list[SegmentMotion], 
 
 #: Joint speed jump [rad/s] at a waypoint below which no warning is given.
 SPEED_JUMP_TOLERANCE = 1e-3
+#: Change of the flange's taught velocity [m/s, rad/s] at a waypoint below which it is continuous there.
+FLANGE_JUMP_TOLERANCE = 1e-9
 
 
 def speed_jumps(robot: Robot, segments: list[SegmentPlan]) -> list[tuple[int, str]]:
@@ -418,15 +420,22 @@ def speed_jumps(robot: Robot, segments: list[SegmentPlan]) -> list[tuple[int, st
         cart = np.zeros(1) if k == 1 else np.zeros((1, k))
         if ref.cart is not None:
             cart = ref.cart.at(np.array([ref.motion.t0 if after is not None else ref.motion.t1]))[1]
-        rates = []
+        twists: list[tuple[np.ndarray, np.ndarray] | None] = []
         for seg, t in ((before, None if before is None else before.motion.t1),
                        (after, None if after is None else after.motion.t0)):
-            if seg is None or t is None:
-                rates.append(np.zeros(6))  # the arm stands still before the program and after it
+            # the flange stands still before the program and after it
+            twists.append(None if seg is None or t is None else seg.motion.velocity_at(np.array([t])))
+        still = [np.zeros((1, 3)), np.zeros((1, 3))]
+        (l0, w0), (l1, w1) = (tw if tw is not None else still for tw in twists)
+        if max(float(np.abs(l1 - l0).max()), float(np.abs(w1 - w0).max())) <= FLANGE_JUMP_TOLERANCE:
+            continue  # the flange's velocity is continuous here: any jump is the cart law's, checked as such
+        rates = []
+        for seg, tw in zip((before, after), twists):
+            if seg is None or tw is None:
+                rates.append(np.zeros(6))
                 continue
-            linear, angular = seg.motion.velocity_at(np.array([t]))
             rot = seg.motion.rotations[-1 if seg is before else 0][None]
-            rates.append(joint_rates(robot, q[k:][None], rot, linear, angular, cart)[0])
+            rates.append(joint_rates(robot, q[k:][None], rot, tw[0], tw[1], cart)[0])
         jump = np.abs(rates[1] - rates[0])
         k = int(np.argmax(jump))
         if jump[k] > SPEED_JUMP_TOLERANCE:

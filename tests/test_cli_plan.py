@@ -106,3 +106,14 @@ def test_verbose_table_names_each_solver(paper_program, tmp_path, method):
     assert "solver" in result.output
     assert "IK analytic" in result.output
     assert out.exists()
+
+
+def test_no_taught_timing_warning_where_the_flange_starts_and_stops_at_rest(tmp_path):
+    """ur10_wrist_band's one segment is quintic: the flange rests at both ends, so its taught timing
+    makes no velocity jump; the linear cart law, which starts and stops at speed, is not blamed on it."""
+    program = PROGRAMS / "ur10_wrist_band.yaml"
+    for method in ("linear", "corridor"):
+        result = runner.invoke(app, ["plan", str(program), "-o", str(tmp_path / "w.csv"), "--method", method])
+        assert "taught timing makes the flange's velocity jump" not in result.output, (method, result.output)
+    paper = runner.invoke(app, ["plan", str(PROGRAMS / "paper_ur10_line.yaml"), "-o", str(tmp_path / "p.csv")])
+    assert paper.output.count("taught timing makes the flange's velocity jump") == 2  # linear timing: it does
