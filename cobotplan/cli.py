@@ -200,9 +200,11 @@ def _main(
 
 
 def _plan_only(out: Out, program: Path, method: Method | None, guess: Guess = Guess.ADMISSIBLE,
-               rate: float | None = None, velocities: bool = False, outputs: tuple[Path, ...] = ()):
+               rate: float | None = None, velocities: bool = False, outputs: tuple[Path, ...] = (),
+               loaded=None):
     """Check the outputs can be written, load and plan ``program``; the plan, feasible or not
-    (bad input: print it and exit 2)."""
+    (bad input: print it and exit 2). ``loaded(program)``, when given, checks the command's
+    options against the loaded program before planning (raising UsageError)."""
     from .errors import InputError, UsageError
     from .program import load_program
     from .program.schema import MAX_ROWS
@@ -218,6 +220,8 @@ def _plan_only(out: Out, program: Path, method: Method | None, guess: Guess = Gu
             raise UsageError("--rate", f"{rate:g} Hz needs {int(rate * prog.times[-1]) + 1} rows for the "
                              f"{prog.times[-1]:g} s program, more than the {MAX_ROWS} a trajectory may have",
                              "lower the rate")
+        if loaded is not None:
+            loaded(prog)
         from .plan import plan_program
 
         return plan_program(prog, None if method is None else method.value, guess, rate, velocities, progress)
@@ -230,11 +234,12 @@ def _plan_only(out: Out, program: Path, method: Method | None, guess: Guess = Gu
 
 
 def _planned(out: Out, program: Path, method: Method | None, guess: Guess = Guess.ADMISSIBLE,
-             rate: float | None = None, velocities: bool = False, outputs: tuple[Path, ...] = ()):
+             rate: float | None = None, velocities: bool = False, outputs: tuple[Path, ...] = (),
+             loaded=None):
     """Load and plan ``program`` (the shared path of ``plan`` and ``export``), report it, and
     return the plan when it can be written; otherwise print why and exit (1 findings, 2 input).
     """
-    result = _plan_only(out, program, method, guess, rate, velocities, outputs)
+    result = _plan_only(out, program, method, guess, rate, velocities, outputs, loaded)
     _report_plan(out, result)
     if result.rate is not None:
         for name, t in result.rate.waypoint_times_between_rows:
@@ -509,7 +514,19 @@ def export(
     except UsageError as err:
         raise _usage_error(out, err) from None
     targets = tuple(p for p in (urscript, cart_path, ros2, rosbag) if p is not None)
-    result = _planned(out, program, method, rate=rate, velocities=True, outputs=targets)
+
+    def rail_joint_count(prog) -> None:  # before planning: one name per cart axis
+        if rail_names is not None and (ros2 is not None or rosbag is not None) \
+                and len(rail_names) != prog.cart_axes_count:
+            try:
+                ros2_out.check_cart_joint_names(rail_names, prog.cart_axes_count, ())
+            except ValueError as exc:
+                example = ",".join(ros2_out.default_cart_joint_names(prog.cart_axes_count))
+                hint = (f"give one name, e.g. --rail-joint {example}" if prog.cart_axes_count == 1 else
+                        f"give {prog.cart_axes_count} names separated by commas, e.g. --rail-joint {example}")
+                raise UsageError("--rail-joint", str(exc), hint) from None
+
+    result = _planned(out, program, method, rate=rate, velocities=True, outputs=targets, loaded=rail_joint_count)
     traj, robot = result.trajectory, result.robot
     rates = result.rate.velocities
     assert rates is not None

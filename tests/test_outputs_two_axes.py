@@ -294,3 +294,11 @@ def test_plan_command_writes_two_cart_columns_in_mm(tmp_path):
     assert len(header) == table.shape[1] == 17
     traj = planned(125.0).trajectory
     np.testing.assert_allclose(table[:, 1:3], traj.joints[:, :2] * 1000.0, rtol=NUMBER_RELATIVE_ERROR, atol=0)
+
+
+def test_a_wrong_count_of_cart_joint_names_fails_before_planning(tmp_path):
+    result = CliRunner().invoke(app, ["export", str(PROGRAM), "--ros2", str(tmp_path / "goal.yaml"),
+                                      "--rail-joint", "gantry"])
+    assert result.exit_code == 2, result.output
+    assert "from -> to" not in result.output  # no plan table: the count is checked on the loaded program
+    assert result.output.strip().splitlines()[-1].startswith("error: --rail-joint: the trajectory has 2 cart columns")
