@@ -23,6 +23,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")  # as cobotplan.cli.main does, before numpy is imported
 
 import argparse  # noqa: E402
+import compileall  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
@@ -315,6 +316,9 @@ def main() -> None:
     if unknown:
         parser.error(f"unknown section(s) {', '.join(unknown)} (known: {', '.join(SECTIONS)})")
     print(f"cobotplan benchmarks on {machine()}")
+    # as after a user's first run: the bytecode written (with PYTHONDONTWRITEBYTECODE set, every
+    # process would otherwise compile the modules changed since their last .pyc again)
+    compileall.compile_dir(ROOT / "cobotplan", quiet=1)
     with tempfile.TemporaryDirectory(prefix="cobotplan-bench-") as folder:
         scratch = Path(folder)
         for section in chosen:
