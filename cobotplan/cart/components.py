@@ -193,7 +193,7 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
             if b == m - 1:
                 x[-1] = cart_end
             cost = float(np.sum((x - linear[a:b + 1]) ** 2 * dt[a:b + 1]))
-            if any((k, gi) in excluded for k in range(a, b + 1)):
+            if excluded and any((k, gi) in excluded for k in range(a, b + 1)):
                 cost = math.inf
             per.append((x, cost))
         nodes.append(per)

@@ -17,7 +17,7 @@ stopping test is absolute.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
 from pathlib import Path
 
 import numpy as np
@@ -64,18 +64,37 @@ class Rows:
             return self.weights[:, 0] * x[self.first]
         return np.einsum("ij,ij->i", self.weights, x[self.first[:, None] + np.arange(self.width)])
 
+    @cached_property
+    def _columns(self) -> np.ndarray:
+        """The unknowns each row weighs, flattened row by row ((rows * width,))."""
+        return (self.first[:, None] + np.arange(self.width)).ravel()
+
+    @cached_property
+    def _normal_pattern(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per row, the products weights[k] * weights[k + d] (rows, terms), and for each term
+        its diagonal offset d and its column k + d within the row's window."""
+        pairs = [(k, d) for d in range(self.width) for k in range(self.width - d)]
+        ks = np.array([k for k, _ in pairs])
+        ds = np.array([d for _, d in pairs])
+        return self.weights[:, ks] * self.weights[:, ks + ds], ds, ks + ds
+
     def transpose(self, y: np.ndarray, n: int) -> np.ndarray:
         """Σ_i y_i (row i)ᵀ as a vector of n unknowns."""
-        cols = self.first[:, None] + np.arange(self.width)
-        return np.bincount(cols.ravel(), (self.weights * y[:, None]).ravel(), minlength=n)
+        return np.bincount(self._columns, (self.weights * y[:, None]).ravel(), minlength=n)
 
     def add_normal(self, w: np.ndarray, band: np.ndarray) -> None:
         """band += Σ_i w_i (row i)ᵀ (row i), in upper band storage."""
-        kd, n = len(band) - 1, band.shape[1]
-        for d in range(self.width):
-            for k in range(self.width - d):
-                band[kd - d] += np.bincount(self.first + k + d, w * self.weights[:, k] * self.weights[:, k + d],
-                                            minlength=n)
+        products, where = self._normal_index(len(band) - 1, band.shape[1])
+        band += np.bincount(where, (products * w[:, None]).ravel(), minlength=band.size).reshape(band.shape)
+
+    def _normal_index(self, kd: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """:attr:`_normal_pattern`'s products and their flat indices into a (kd + 1, n) band."""
+        key = ("_normal_index", kd, n)
+        if key not in self.__dict__:
+            products, ds, cols = self._normal_pattern
+            where = (kd - ds)[None, :] * n + self.first[:, None] + cols[None, :]
+            self.__dict__[key] = (products, where.ravel())
+        return self.__dict__[key]
 
 
 @dataclass(frozen=True)
