@@ -44,7 +44,7 @@ class SideChoice:
     reachable: tuple[int, ...] = ()
 
 
-def _azimuth_in_link1(robot: Robot, q_arm: np.ndarray) -> float:
+def azimuth_in_link1(robot: Robot, q_arm: np.ndarray) -> float:
     """Azimuth [rad] of the flange about joint 1's axis, measured in joint 1's own frame."""
     m, d = robot.model, robot.data
     s = pin.computeJointJacobians(m, d, np.asarray(q_arm, dtype=float))[3:, 0]  # axis, base frame
@@ -59,9 +59,10 @@ def _azimuth_in_link1(robot: Robot, q_arm: np.ndarray) -> float:
 
 
 def taught_turn(robot: Robot, motion: SegmentMotion) -> float:
-    """Change [rad] of the flange's world azimuth about the axis that the taught joints imply."""
-    qa, qb = motion.q_start[1:], motion.q_end[1:]
-    beta = _azimuth_in_link1(robot, qb) - _azimuth_in_link1(robot, qa)
+    """Change [rad] of the flange's world azimuth about the axis that the taught joints imply
+    (for arms without the closed-form kinematics), on one cart axis or two."""
+    qa, qb = motion.q_start[motion.axes:], motion.q_end[motion.axes:]
+    beta = azimuth_in_link1(robot, qb) - azimuth_in_link1(robot, qa)
     beta = math.remainder(beta, 2 * math.pi)
     sign = 1.0 if robot.axis_direction_world[2] > 0 else -1.0
     return sign * (float(qb[0] - qa[0]) + beta)

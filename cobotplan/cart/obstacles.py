@@ -16,11 +16,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pinocchio as pin
 
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
-from ..robot import Robot
+from .branches import taught_turn
 
 if TYPE_CHECKING:  # .arm is imported where it is used
     from .arm import ArmGeometry, ArmIntervals
@@ -141,27 +140,3 @@ def turn_measure(problem, j: int, times: np.ndarray, geometry=None):
         return geometry.shoulder_angle(np.asarray(x, dtype=float), samples=np.asarray(k))
 
     return angle, float(motion.q_end[1] - motion.q_start[1])
-
-
-def _azimuth_in_link1(robot: Robot, q_arm: np.ndarray) -> float:
-    """Azimuth [rad] of the flange about joint 1's axis, measured in joint 1's own frame."""
-    m, d = robot.model, robot.data
-    s = pin.computeJointJacobians(m, d, np.asarray(q_arm, dtype=float))[3:, 0]  # axis, base frame
-    p = d.oMi[1].actInv(pin.updateFramePlacement(m, d, robot.flange_id).translation)
-    a = d.oMi[1].rotation.T @ s  # the axis in joint 1's frame
-    a = a / np.linalg.norm(a)
-    ref = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = ref - (ref @ a) * a
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(a, e1)
-    return math.atan2(float(p @ e2), float(p @ e1))
-
-
-def taught_turn(robot: Robot, motion: SegmentMotion) -> float:
-    """Change [rad] of the flange's world azimuth about the axis that the taught joints imply
-    (for arms without the closed-form kinematics)."""
-    qa, qb = motion.q_start[1:], motion.q_end[1:]
-    beta = _azimuth_in_link1(robot, qb) - _azimuth_in_link1(robot, qa)
-    beta = math.remainder(beta, 2 * math.pi)
-    sign = 1.0 if robot.axis_direction_world[2] > 0 else -1.0
-    return sign * (float(qb[0] - qa[0]) + beta)

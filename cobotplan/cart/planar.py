@@ -79,9 +79,10 @@ from ..motion import SegmentMotion
 from ..robot.model import base_targets
 from . import corridor as one_axis
 from .arm import arm_geometry, branch_of
+from .branches import taught_turn
 from .components import TURN_RESIDUAL_TOLERANCE
 from .corridor import FEASIBILITY_TOLERANCE, KNOT_SPACING, REST_TIMINGS, SOLVER_TOLERANCE, planning_radius
-from .obstacles import REACH_MARGIN, _azimuth_in_link1
+from .obstacles import REACH_MARGIN
 from .problem import CartLaw, CartProblem, SegmentLaw
 from .qp import BandedQP, Rows
 from .qp import solve as solve_qp
@@ -184,15 +185,6 @@ def _admit_ends(distance_start: np.ndarray, distance_end: np.ndarray, radius: np
 def _segment_finding(motion: SegmentMotion, reason: Reason, text: str, t: float | None = None,
                      turns: tuple[int, ...] = ()) -> Finding:
     return Finding(motion.index, reason, f"{reason}: {text}", t, turns)
-
-
-def _taught_azimuth_turn(robot, motion: SegmentMotion) -> float:
-    """Change [rad] of the flange's azimuth about the axis that the taught joints imply (arms without
-    the closed-form kinematics): joint 1's change plus the flange's azimuth change in link 1."""
-    qa, qb = motion.q_start[2:], motion.q_end[2:]
-    beta = math.remainder(_azimuth_in_link1(robot, qb) - _azimuth_in_link1(robot, qa), TWO_PI)
-    sign = 1.0 if robot.axis_direction_world[2] > 0 else -1.0
-    return sign * (float(qb[0] - qa[0]) + beta)
 
 
 def shoulder_angles(robot, positions: np.ndarray, rotations: np.ndarray, cart: np.ndarray, branch: int) -> np.ndarray:
@@ -340,7 +332,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | F
         taught = float(motion.q_end[2] - motion.q_start[2])
     else:
         turns_of = lifts
-        taught = _taught_azimuth_turn(robot, motion)
+        taught = taught_turn(robot, motion)
     want = taught + TWO_PI * extra_turns
     pick = int(np.argmin(np.abs(turns_of - want)))
     n = int(ns[pick])

@@ -89,12 +89,16 @@ class Rows:
 
     def _normal_index(self, kd: int, n: int) -> tuple[np.ndarray, np.ndarray]:
         """:attr:`_normal_pattern`'s products and their flat indices into a (kd + 1, n) band."""
-        key = ("_normal_index", kd, n)
-        if key not in self.__dict__:
+        cache = self._normal_indices
+        if (kd, n) not in cache:
             products, ds, cols = self._normal_pattern
             where = (kd - ds)[None, :] * n + self.first[:, None] + cols[None, :]
-            self.__dict__[key] = (products, where.ravel())
-        return self.__dict__[key]
+            cache[kd, n] = (products, where.ravel())
+        return cache[kd, n]
+
+    @cached_property
+    def _normal_indices(self) -> dict[tuple[int, int], tuple[np.ndarray, np.ndarray]]:
+        return {}
 
 
 @dataclass(frozen=True)
