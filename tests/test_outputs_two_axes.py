@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from test_ros2 import Cdr, points_of_goal, read_bag, sample
-from test_urscript import knots_of, run_script, servoj_targets
+from test_outputs_ros2 import Cdr, points_of_goal, read_bag, sample
+from test_outputs_urscript import knots_of, run_script, servoj_targets
 from typer.testing import CliRunner
 
 from cobotplan.cli import app

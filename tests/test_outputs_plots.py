@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 import umsgpack
 from matplotlib.patches import Circle
-from test_report import PAPER_REPORT_LIMIT, _Page
+from test_outputs_report import PAPER_REPORT_LIMIT, _Page
 from typer.testing import CliRunner
 
 from cobotplan.cli import app
@@ -383,7 +383,7 @@ def test_the_test_programs_are_the_generator_s():
 
 @pytest.fixture
 def browser(tmp_path):
-    from test_report_browser import CHROMIUM, Browser
+    from test_outputs_report_browser import CHROMIUM, Browser
 
     if CHROMIUM is None:
         pytest.skip("Chromium is not installed (apt-get install chromium); the report's browser tests need it")

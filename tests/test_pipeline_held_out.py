@@ -30,7 +30,7 @@ from reference.kinematics import DH, make_arm
 from reference.motion import segments
 from reference.program import read_program
 from reference.verdict import judge
-from test_programs import REACH_MARGIN, wrist_centres
+from test_pipeline_programs import REACH_MARGIN, wrist_centres
 from typer.testing import CliRunner
 
 from cobotplan.cli import app
