@@ -1,4 +1,5 @@
-"""The planar cart law (cobotplan.cart.planar, cobotplan.cart.winding) and its spline rows.
+"""The planar cart law (cobotplan.cart.planar) on two cart axes; its spline rows are in test_cart_spline.py and
+the free directions round the flange in test_cart_winding.py.
 
 Every law is judged by properties computed here, independently of the planner: on a dense
 grid the flange's distance from joint 1's axis (the axis moved by the carriage in x and y),
@@ -27,18 +28,6 @@ from cobotplan.cart import CartProblem
 from cobotplan.cart import corridor as one_axis
 from cobotplan.cart.arm import branch_of
 from cobotplan.cart.planar import solve
-from cobotplan.cart.spline import (
-    HermiteSpline,
-    PlanarSpline,
-    acceleration_rows,
-    control_point_rows,
-    interleave,
-    interleave_band,
-    objective_band,
-    planar_value_rows,
-    speed_rows,
-)
-from cobotplan.cart.winding import free_arcs
 from cobotplan.findings import Finding, Reason
 from cobotplan.motion import segment_motion
 from cobotplan.robot import load_robot, mount_placement
@@ -189,98 +178,6 @@ def overtaking_side(case: Case, data: dict) -> float:
     rel = data["rel"]
     k = int(np.flatnonzero(np.diff(np.sign(rel[:, 0])) != 0)[0])
     return -float(rel[k, 1])  # rel = P - axis - c; the axis is at the carriage
-
-
-# -- the spline's rows ------------------------------------------------------------------------------------------
-
-
-def test_planar_rows_evaluate_the_planar_spline():
-    """Rows on the interleaved unknowns are the one-axis rows of each axis, and a·x(t) + b·y(t) rows are
-    the spline's values; the objective's band is the sum of ∫ẋ² + τ²ẍ² of both axes (dense quadrature)."""
-    rng = np.random.default_rng(7)
-    knots = np.cumsum(np.r_[0.0, rng.uniform(0.1, 0.4, 12)])
-    n = 4 * len(knots)
-    z = rng.normal(size=n)
-    spline = PlanarSpline.from_unknowns(knots, z)
-    t = rng.uniform(knots[0], knots[-1], 50)
-    a, b = rng.normal(size=50), rng.normal(size=50)
-    rows = planar_value_rows(knots, t, a, b, np.zeros(50), np.zeros(50))
-    assert rows.width == 8
-    c = spline.at(t)[0]
-    assert np.allclose(rows.apply(z), a * c[:, 0] + b * c[:, 1], atol=1e-12)
-    for axis in (0, 1):
-        own = np.empty(2 * len(knots))
-        own[0::2], own[1::2] = z[2 * axis::4], z[2 * axis + 1::4]
-        for family in (*speed_rows(knots, 0.3), *acceleration_rows(knots, 0.7), *control_point_rows(knots, 0, 1)):
-            mapped = interleave(family, axis, n)
-            assert mapped.width <= 6
-            assert np.allclose(mapped.apply(z), family.apply(own), atol=1e-12)
-    tau = 0.5
-    band = interleave_band(objective_band(knots, tau))
-    dense = np.zeros((n, n))
-    kd = len(band) - 1
-    for d in range(kd + 1):
-        for j in range(d, n):
-            dense[j - d, j] = dense[j, j - d] = band[kd - d, j]
-    integral = 0.0  # midpoint rule per piece (c̈ jumps at the knots)
-    for t0, t1 in zip(knots[:-1], knots[1:]):
-        tt = t0 + (t1 - t0) * (np.arange(4000) + 0.5) / 4000
-        v, acc = spline.at(tt)[1], spline.acceleration(tt)
-        integral += (t1 - t0) * float(np.mean(np.sum(v**2, axis=1) + tau**2 * np.sum(acc**2, axis=1)))
-    assert 0.5 * z @ dense @ z == pytest.approx(integral, rel=1e-6)
-
-
-def test_control_points_bound_the_whole_piece():
-    """A cubic piece lies within the range of its four Bézier control points (the box rows' claim)."""
-    rng = np.random.default_rng(3)
-    knots = np.cumsum(np.r_[0.0, rng.uniform(0.1, 0.5, 30)])
-    law = HermiteSpline(knots, rng.normal(size=len(knots)), 3 * rng.normal(size=len(knots)))
-    values, out_, in_ = control_point_rows(knots, -np.inf, np.inf)
-    own = np.empty(2 * len(knots))
-    own[0::2], own[1::2] = law.values, law.slopes
-    points = np.column_stack([values.apply(own)[:-1], out_.apply(own), in_.apply(own), values.apply(own)[1:]])
-    for i in range(len(knots) - 1):
-        x = law.at(np.linspace(knots[i], knots[i + 1], 201))[0]
-        assert points[i].min() - 1e-12 <= x.min() and x.max() <= points[i].max() + 1e-12
-
-
-def test_free_arcs_against_rays():
-    """The free directions of a box outside two disks, against points sampled along 720 rays (directions
-    within 10 mrad of a reported boundary are not judged: the free part of such a ray is thinner than the
-    sampling)."""
-    rng = np.random.default_rng(11)
-    m = 40
-    centre = rng.uniform(-0.5, 0.5, (m, 2))
-    size = rng.uniform(0.05, 1.0, (m, 2))
-    lo, hi = centre - size / 2, centre + size / 2
-    radius = rng.uniform(0.05, 0.4, m)
-    offset = rng.uniform(-0.1, 0.1, (m, 2))
-    offset_radius = np.where(rng.random(m) < 0.5, np.hypot(*offset.T) + rng.uniform(0.01, 0.2, m), 0.0)
-    arcs = free_arcs(lo, hi, radius, offset, offset_radius)
-    theta = np.linspace(-math.pi, math.pi, 721)[:-1]
-    u = np.column_stack([np.cos(theta), np.sin(theta)])
-    free_counts = []
-    for k in range(m):
-        far = float(np.max(np.hypot(*np.array([[x, y] for x in (lo[k, 0], hi[k, 0]) for y in (lo[k, 1], hi[k, 1])]).T)))
-        points = np.linspace(0.0, far, 1500)[None, :, None] * u[:, None, :]
-        inside_box = np.all((points >= lo[k]) & (points <= hi[k]), axis=2)
-        outside = np.hypot(points[..., 0], points[..., 1]) > radius[k]
-        if offset_radius[k] > 0:
-            outside &= np.hypot(points[..., 0] - offset[k, 0], points[..., 1] - offset[k, 1]) > offset_radius[k]
-        sampled = np.any(inside_box & outside, axis=1)
-        reported = np.zeros(len(theta), bool)
-        near_edge = np.zeros(len(theta), bool)
-        for g in range(int(arcs.count[k])):
-            a, b = arcs.lo[k, g], arcs.hi[k, g]
-            reported |= ((theta - a) % (2 * math.pi)) <= b - a
-            for edge in (a, b):
-                near_edge |= np.abs(np.angle(np.exp(1j * (theta - edge)))) < 1e-2
-        if arcs.full[k]:
-            reported[:] = True
-            near_edge[:] = False
-        assert np.array_equal(sampled[~near_edge], reported[~near_edge]), k
-        free_counts.append(int(arcs.count[k]) if not arcs.full[k] else -1)
-    assert {-1, 1, 2} <= set(free_counts)  # the cases cover a full circle, one arc and split arcs
 
 
 # -- laws -------------------------------------------------------------------------------------------------------

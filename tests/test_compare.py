@@ -1,22 +1,30 @@
-"""The paper's comparison (§4, Figs. 5-8) on its own case, the JSON contract, and the plots."""
+"""The comparison of the four methods (cobotplan.compare): the paper's (§4, Figs. 5-8) on its own case, the JSON
+contract and the table; on a two-axis cart (``cart.axes: [x, y]``) the four methods, their figures recomputed from
+the rows (speeds per axis against each axis's own limit, the path length in the plane), and the metamorphic case:
+the paper's program with a y axis whose travel is [-1e-3, 1e-3] m around the taught y = 0 gives the one-axis
+program's answer, within the tolerances stated at each test. The figures of a comparison are in
+test_outputs_plots.py, the methods' own laws in test_cart_*.py."""
 
 from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 from conftest import PROGRAMS
+from two_axes import DEMO, Y_TIGHT, two_axis_twin
 
 from cobotplan.bounds import WAYPOINT_TOLERANCE
 from cobotplan.compare import compare_program, compare_table
 from cobotplan.errors import InputError
+from cobotplan.findings import Reason
 from cobotplan.program import load_program
 
 KEYS = {"method", "min_clearance", "avoids_singularity", "max_waypoint_error", "reaches_taught",
         "max_path_error", "max_joint_speed_ratio", "cart_travel", "seconds"}
-PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
@@ -121,91 +129,167 @@ def test_table_has_one_row_per_method_and_units(paper):
         assert method in text
 
 
-# -- the redundant scheme near singular Jacobians ---------------------------------------------
+# -- two cart axes: the comparison on a demo program -----------------------------------------------------------
 
 
-def test_damped_pseudo_inverse_is_finite_for_singular_jacobians():
-    from cobotplan.cart.redundant import damped_pinv
-
-    rng = np.random.default_rng(0)
-    rank_deficient = rng.normal(size=(6, 7))
-    rank_deficient[5] = rank_deficient[4]
-    for jac in (np.zeros((6, 7)), rank_deficient, rng.normal(size=(6, 7))):
-        pinv, projector, _ = damped_pinv(jac)
-        assert np.all(np.isfinite(pinv)) and np.all(np.isfinite(projector))
-    assert damped_pinv(np.zeros((6, 7)))[2]  # damped
+METHODS = ("linear", "redundant", "variational", "corridor")
 
 
-def test_redundant_segment_through_a_singular_start_never_crashes():
-    """Stretched elbow and a wrist singularity at the start: damped, finite, never raises."""
-    from cobotplan.cart.redundant import redundant_segment
-    from cobotplan.motion import segment_motion
-    from cobotplan.plan import prepare
-
-    program = load_program(PROGRAMS / "paper_ur10_line.yaml")
-    robot, _ = prepare(program)
-    qa = np.array([0.5, 0.3, -1.0, 0.0, -1.0, 0.0, 0.0])  # elbow straight, wrist 2 at 0
-    qb = np.array([0.6, 0.5, -0.9, 0.3, -1.2, 0.4, 0.2])
-    pa, pb = robot.flange_in_world(qa), robot.flange_in_world(qb)
-    motion = segment_motion(1, "A", "B", qa, qb, pa, pb, "line", None, "quintic", 0.0, 4.0, 0.02)
-    law = redundant_segment(robot, motion, (0.0, 1.0))
-    assert law.arm.shape == (len(motion.times), 6) and law.positions.shape == (len(motion.times),)
-    assert np.all(np.isfinite(law.arm)) and np.all(np.isfinite(law.positions))
-    assert math.isfinite(law.arm_error)
-    damped = int(law.note.split("; ")[-1].split()[0])  # "... ; N damped step(s)"
-    assert damped > 0
-    assert np.all((law.positions >= 0.0) & (law.positions <= 1.0))
+@pytest.fixture(scope="module")
+def demo_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("two_axes") / "planar_try.yaml"
+    path.write_text(DEMO)
+    return path
 
 
-# -- plots ------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def demo(demo_path):
+    return compare_program(load_program(demo_path))
 
 
-def _is_png(path) -> bool:
-    with open(path, "rb") as fh:
-        return fh.read(8) == PNG_MAGIC
+@pytest.fixture(scope="module")
+def paper_pair(tmp_path_factory):
+    """The paper's program and its two-axis twin with y held in [-1e-3, 1e-3] m, compared."""
+    twin = two_axis_twin(PROGRAMS / "paper_ur10_line.yaml", tmp_path_factory.mktemp("twin") / "twin.yaml")
+    return (compare_program(load_program(PROGRAMS / "paper_ur10_line.yaml")),
+            compare_program(load_program(twin)))
 
 
-def test_plot_comparison_writes_the_papers_figures(paper, tmp_path):
-    from cobotplan.outputs.plots import plot_comparison
-
-    paths = plot_comparison(paper, tmp_path, max_iterations=150)  # capped: the rail guess needs thousands
-    names = [p.name for p in paths]
-    assert names == ["paper-ur10-line-cart-laws.png", "paper-ur10-line-variational-iterates.png",
-                     "paper-ur10-line-joints-linear.png", "paper-ur10-line-joints-redundant.png",
-                     "paper-ur10-line-joints-variational.png", "paper-ur10-line-joints-corridor.png"]
-    for p in paths:
-        assert p.is_file() and _is_png(p)
-        assert p.stat().st_size > 20_000
-    assert sorted(x.name for x in tmp_path.iterdir()) == sorted(names)  # no temporary files left
+def test_demo_runs_all_four_methods(demo):
+    assert [r.method for r in demo.methods] == list(METHODS)
+    for r in demo.methods:
+        assert r.complete, r.findings
+        assert r.cart_names == ("cart_x", "cart_y")
+        assert all(math.isfinite(v) for v in (r.min_clearance, r.max_joint_speed_ratio, r.cart_travel))
+    for method in ("linear", "variational", "corridor"):
+        r = demo.result(method)
+        assert r.avoids_singularity and r.reaches_taught and r.max_waypoint_error <= WAYPOINT_TOLERANCE
 
 
-def test_plot_plan_multi_segment(tmp_path):
-    from cobotplan.outputs.plots import plot_plan
-    from cobotplan.plan import plan_program
+def test_demo_figures_are_the_rows_own(demo):
+    """Each axis's speed over its own limit (0.3 and 0.2 m/s), the arm's over its limits, and the path
+    length of the carriage in the plane, recomputed from the rows."""
+    limits = np.array([0.3, 0.2])
+    for r in demo.methods:
+        seg = r.plan.segments[0]
+        q, t = seg.joints, seg.motion.times
+        assert q.shape[1] == 8
+        speeds = np.abs(np.diff(q, axis=0)) / np.diff(t)[:, None]
+        axis_ratio = speeds[:, :2].max(axis=0) / limits
+        arm_ratio = float((speeds[:, 2:] / r.plan.robot.velocity_limit).max())
+        assert r.cart_speed_ratios == pytest.approx(tuple(axis_ratio), rel=1e-12)
+        assert r.max_joint_speed_ratio == pytest.approx(max(arm_ratio, *axis_ratio), rel=1e-12)
+        steps = np.diff(q[:, :2], axis=0)
+        assert r.cart_travel == pytest.approx(float(np.hypot(steps[:, 0], steps[:, 1]).sum()), rel=1e-12)
+        assert r.max_waypoint_error == pytest.approx(
+            max(np.abs(q[0] - seg.motion.q_start).max(), np.abs(q[-1] - seg.motion.q_end).max()), abs=1e-15)
+    # the redundant scheme moves y (the null space pulls it to the middle of its travel): a real second axis
+    assert demo.result("redundant").cart_speed_ratios[1] > 0.01
 
-    plan = plan_program(load_program(PROGRAMS / "ur10_multi_segment.yaml"), "corridor")
-    paths = plot_plan(plan, tmp_path / "new" / "folder")
-    assert [p.name for p in paths] == ["ur10-multi-segment-corridor-cart-law.png",
-                                       "ur10-multi-segment-corridor-joints.png"]
-    assert all(_is_png(p) and p.stat().st_size > 10_000 for p in paths)
+
+def test_demo_json_and_table_name_the_axes(demo):
+    doc = demo.as_json()
+    text = json.dumps(doc, allow_nan=False)
+    assert json.loads(text) == doc
+    for m, r in zip(doc["methods"], demo.methods):
+        assert set(m) == KEYS | {"cart_speed_ratios"}
+        assert list(m["cart_speed_ratios"]) == ["cart_x", "cart_y"]
+        assert m["cart_speed_ratios"]["cart_y"] == pytest.approx(r.cart_speed_ratios[1], rel=1e-15)
+    from rich.console import Console
+
+    table = compare_table(demo)
+    headers = [c.header for c in table.columns]
+    assert "cart_x,cart_y path m" in headers
+    assert "cart_x speed / limit" in headers and "cart_y speed / limit" in headers
+    assert "cart travel m" not in headers
+    console = Console(width=250, record=True)
+    console.print(table)
+    text = console.export_text()
+    assert all(method in text for method in METHODS)
 
 
-def test_a_failing_plot_leaves_no_file(paper, tmp_path, monkeypatch):
-    from matplotlib.figure import Figure
+def test_one_axis_json_and_table_keep_their_columns():
+    cmp = compare_program(PROGRAMS / "ur3_line.yaml", methods=("linear",))
+    assert set(cmp.as_json()["methods"][0]) == KEYS
+    headers = [c.header for c in compare_table(cmp).columns]
+    assert "cart travel m" in headers and not any("cart_x" in h for h in headers)
 
-    from cobotplan.outputs.plots import plot_plan
 
-    calls = {"n": 0}
-    original = Figure.savefig
+def test_cli_compare_json_on_two_axes(demo_path):
+    run = subprocess.run([sys.executable, "-m", "cobotplan", "compare", str(demo_path), "--json"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    doc = json.loads(run.stdout)
+    assert [m["method"] for m in doc["methods"]] == list(METHODS)
+    assert "Traceback" not in run.stderr
 
-    def flaky(self, fh, *args, **kwargs):
-        calls["n"] += 1
-        if calls["n"] == 2:
-            fh.write(b"\x89PNG partial")
-            raise OSError("disk full")
-        return original(self, fh, *args, **kwargs)
 
-    monkeypatch.setattr(Figure, "savefig", flaky)
-    with pytest.raises(OSError, match="disk full"):
-        plot_plan(paper.result("corridor").plan, tmp_path)
-    assert list(tmp_path.iterdir()) == []
+# -- two cart axes, metamorphic: y held near 0 gives the one-axis answer --------------------------------------
+
+
+def test_linear_on_the_tight_twin_is_the_one_axis_linear(paper_pair):
+    """Taught y = 0 at both ends: the linear law's y is 0 throughout and the rows are the one-axis rows,
+    so every figure agrees to rounding (measured: exactly)."""
+    one, two = (c.result("linear") for c in paper_pair)
+    q1, q2 = one.plan.segments[0].joints, two.plan.segments[0].joints
+    assert np.all(q2[:, 1] == 0.0)
+    np.testing.assert_allclose(q2[:, [0, *range(2, 8)]], q1, rtol=0, atol=1e-12)
+    for key in ("min_clearance", "max_waypoint_error", "max_path_error", "max_joint_speed_ratio", "cart_travel"):
+        assert getattr(two, key) == pytest.approx(getattr(one, key), rel=1e-12, abs=1e-15), key
+    assert (two.avoids_singularity, two.reaches_taught) == (one.avoids_singularity, one.reaches_taught)
+
+
+def test_variational_on_the_tight_twin_agrees_with_the_one_axis_law(paper_pair):
+    """The two-axis law may use y's ±1 mm, and its density is the radial cone (not the one-axis tent),
+    so it is not the one-axis law exactly. Tolerances (measured in brackets): the verdicts equal;
+    min clearance within 1e-6 m (3e-11: both sit on the density's edge, r_C + 1 mm); path error
+    within 1e-9 m (equal); joint speed ratio within 2 % (0.55 %); travel within 1 mm (0.04 mm);
+    x at every row within 5 mm of the one-axis x (1.3 mm); y inside its travel."""
+    one, two = (c.result("variational") for c in paper_pair)
+    assert two.complete and two.avoids_singularity == one.avoids_singularity
+    assert two.reaches_taught == one.reaches_taught is True
+    assert two.min_clearance == pytest.approx(one.min_clearance, abs=1e-6)
+    assert two.max_path_error == pytest.approx(one.max_path_error, abs=1e-9)
+    assert two.max_waypoint_error <= WAYPOINT_TOLERANCE
+    assert two.max_joint_speed_ratio == pytest.approx(one.max_joint_speed_ratio, rel=0.02)
+    assert two.cart_travel == pytest.approx(one.cart_travel, abs=1e-3)
+    q1, q2 = one.plan.segments[0].joints, two.plan.segments[0].joints
+    assert float(np.max(np.abs(q2[:, 0] - q1[:, 0]))) < 5e-3
+    assert np.all((q2[:, 1] >= Y_TIGHT[0]) & (q2[:, 1] <= Y_TIGHT[1]))
+
+
+def test_corridor_and_redundant_on_the_tight_twin_keep_the_one_axis_verdicts(paper_pair):
+    """Not part of the metamorphic claim for their numbers, but their verdicts carry over: the corridor
+    does both, the redundant scheme avoids the region and misses the taught joints (Fig. 7)."""
+    for method in ("corridor", "redundant"):
+        one, two = (c.result(method) for c in paper_pair)
+        assert (two.avoids_singularity, two.reaches_taught) == (one.avoids_singularity, one.reaches_taught)
+
+
+# -- two cart axes: the taught ends --------------------------------------------------------------------------
+
+
+def test_taught_ends_are_judged_at_the_taught_y(tmp_path):
+    """The flange is 0.31 m from the axis at the taught (x, y) = (0.5, 0.2) but would be 0.11 m from it with
+    the carriage at y = 0: the paper's methods plan the segment (no start-inside), as the corridor does."""
+    path = tmp_path / "clear_at_taught_y.yaml"
+    path.write_text(DEMO.replace("[0.5, 0.1, -1.23,", "[0.5, 0.2, -2.125,").replace("[0.7, 0.1, -1.0,",
+                                                                                  "[0.7, 0.2, -1.9,"))
+    cmp = compare_program(load_program(path))
+    for r in cmp.methods:
+        assert r.complete, (r.method, r.findings)
+    robot = cmp.methods[0].plan.robot
+    motion = cmp.methods[0].plan.segments[0].motion
+    assert float(robot.clearance(motion.positions[:1], motion.q_start[None, :2])[0]) > 0.3
+    assert cmp.result("linear").min_clearance > 0.3
+
+
+def test_a_taught_end_inside_is_refused_on_two_axes(tmp_path):
+    """The one-axis program whose waypoint E2 is 0.18 m from the axis, on two axes with y = 0: the same
+    end-inside finding for the paper's methods."""
+    path = two_axis_twin(PROGRAMS / "infeasible_endpoint_inside.yaml", tmp_path / "inside.yaml", (-0.4, 0.4))
+    cmp = compare_program(load_program(path), methods=("linear", "redundant", "variational"))
+    for r in cmp.methods:
+        assert not r.complete
+        reasons = {f.reason for f in r.plan.findings}
+        assert Reason.END_INSIDE in reasons and Reason.START_INSIDE in reasons

@@ -24,11 +24,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import umsgpack
+from conftest import PROGRAMS
 from matplotlib.patches import Circle
 from test_outputs_report import PAPER_REPORT_LIMIT, _Page
 from typer.testing import CliRunner
 
 from cobotplan.cli import app
+from cobotplan.compare import compare_program
 from cobotplan.outputs import plots
 from cobotplan.plan import plan_program
 from cobotplan.program import load_program
@@ -420,3 +422,62 @@ def test_the_two_axis_report_plays_in_a_browser_and_the_scrubber_moves_the_carri
         assert browser.evaluate(f"{rail}.position.x") == pytest.approx(x, abs=1e-6)  # the y rail rides along x
         seen[t] = (x, y)
     assert seen[5.0][1] < -0.15 and seen[14.0][0] > seen[5.0][0] > seen[0.0][0]  # sideways round P, then on along x
+
+
+# -- the paper's comparison and a multi-segment plan (one cart axis) ---------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return compare_program(load_program(PROGRAMS / "paper_ur10_line.yaml"))
+
+
+def _is_png(path) -> bool:
+    with open(path, "rb") as fh:
+        return fh.read(8) == PNG_MAGIC
+
+
+def test_plot_comparison_writes_the_papers_figures(paper, tmp_path):
+    from cobotplan.outputs.plots import plot_comparison
+
+    paths = plot_comparison(paper, tmp_path, max_iterations=150)  # capped: the rail guess needs thousands
+    names = [p.name for p in paths]
+    assert names == ["paper-ur10-line-cart-laws.png", "paper-ur10-line-variational-iterates.png",
+                     "paper-ur10-line-joints-linear.png", "paper-ur10-line-joints-redundant.png",
+                     "paper-ur10-line-joints-variational.png", "paper-ur10-line-joints-corridor.png"]
+    for p in paths:
+        assert p.is_file() and _is_png(p)
+        assert p.stat().st_size > 20_000
+    assert sorted(x.name for x in tmp_path.iterdir()) == sorted(names)  # no temporary files left
+
+
+def test_plot_plan_multi_segment(tmp_path):
+    from cobotplan.outputs.plots import plot_plan
+    from cobotplan.plan import plan_program
+
+    plan = plan_program(load_program(PROGRAMS / "ur10_multi_segment.yaml"), "corridor")
+    paths = plot_plan(plan, tmp_path / "new" / "folder")
+    assert [p.name for p in paths] == ["ur10-multi-segment-corridor-cart-law.png",
+                                       "ur10-multi-segment-corridor-joints.png"]
+    assert all(_is_png(p) and p.stat().st_size > 10_000 for p in paths)
+
+
+def test_a_failing_plot_leaves_no_file(paper, tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+
+    from cobotplan.outputs.plots import plot_plan
+
+    calls = {"n": 0}
+    original = Figure.savefig
+
+    def flaky(self, fh, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            fh.write(b"\x89PNG partial")
+            raise OSError("disk full")
+        return original(self, fh, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", flaky)
+    with pytest.raises(OSError, match="disk full"):
+        plot_plan(paper.result("corridor").plan, tmp_path)
+    assert list(tmp_path.iterdir()) == []

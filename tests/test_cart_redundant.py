@@ -1,0 +1,124 @@
+"""The redundant scheme (cobotplan.cart.redundant): damped and finite through singular Jacobians, and on two cart
+axes its rows, by forward kinematics, on the motion law and each axis within its travel."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from conftest import PROGRAMS
+from two_axes import DEMO, two_axis_twin
+
+from cobotplan.cart.redundant import redundant_segment
+from cobotplan.compare import compare_program
+from cobotplan.plan import prepare
+from cobotplan.program import load_program
+
+
+def test_damped_pseudo_inverse_is_finite_for_singular_jacobians():
+    from cobotplan.cart.redundant import damped_pinv
+
+    rng = np.random.default_rng(0)
+    rank_deficient = rng.normal(size=(6, 7))
+    rank_deficient[5] = rank_deficient[4]
+    for jac in (np.zeros((6, 7)), rank_deficient, rng.normal(size=(6, 7))):
+        pinv, projector, _ = damped_pinv(jac)
+        assert np.all(np.isfinite(pinv)) and np.all(np.isfinite(projector))
+    assert damped_pinv(np.zeros((6, 7)))[2]  # damped
+
+
+def test_redundant_segment_through_a_singular_start_never_crashes():
+    """Stretched elbow and a wrist singularity at the start: damped, finite, never raises."""
+    from cobotplan.cart.redundant import redundant_segment
+    from cobotplan.motion import segment_motion
+    from cobotplan.plan import prepare
+
+    program = load_program(PROGRAMS / "paper_ur10_line.yaml")
+    robot, _ = prepare(program)
+    qa = np.array([0.5, 0.3, -1.0, 0.0, -1.0, 0.0, 0.0])  # elbow straight, wrist 2 at 0
+    qb = np.array([0.6, 0.5, -0.9, 0.3, -1.2, 0.4, 0.2])
+    pa, pb = robot.flange_in_world(qa), robot.flange_in_world(qb)
+    motion = segment_motion(1, "A", "B", qa, qb, pa, pb, "line", None, "quintic", 0.0, 4.0, 0.02)
+    law = redundant_segment(robot, motion, (0.0, 1.0))
+    assert law.arm.shape == (len(motion.times), 6) and law.positions.shape == (len(motion.times),)
+    assert np.all(np.isfinite(law.arm)) and np.all(np.isfinite(law.positions))
+    assert math.isfinite(law.arm_error)
+    damped = int(law.note.split("; ")[-1].split()[0])  # "... ; N damped step(s)"
+    assert damped > 0
+    assert np.all((law.positions >= 0.0) & (law.positions <= 1.0))
+
+
+# -- two cart axes ---------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def demo_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("two_axes") / "planar_try.yaml"
+    path.write_text(DEMO)
+    return path
+
+
+@pytest.fixture(scope="module")
+def demo(demo_path):
+    return compare_program(load_program(demo_path))
+
+
+@pytest.fixture(scope="module")
+def short_twin(tmp_path_factory):
+    """A 40 s version of the paper's segment on two axes (y in [-1e-3, 1e-3] m): its problem and motion."""
+    path = two_axis_twin(PROGRAMS / "paper_ur10_line.yaml", tmp_path_factory.mktemp("short") / "short.yaml",
+                         duration=40, step=0.04)
+    program = load_program(path)
+    robot, motions = prepare(program)
+    return program, robot, motions
+
+
+def _fk_errors(robot, motion, law):
+    rows = np.column_stack([law.positions, law.arm])
+    poses = robot.flange_poses_world(rows)
+    log = [float(np.linalg.norm(pin.log6(pin.SE3(p[:3, :3], p[:3, 3]).actInv(d)).vector))
+           for p, d in zip(poses, motion.poses())]
+    return np.array(log), np.linalg.norm(poses[:, :3, 3] - motion.positions, axis=1)
+
+
+def test_redundant_rows_track_the_motion_law(demo):
+    """Forward kinematics of the rows (cart_x, cart_y, arm) against the motion law: the SE(3) error is the
+    scheme's own ``arm_error`` (computed on ``Robot.model7``; the rows' kinematics here) and the flange
+    within the documented 2e-4 m (measured 1.8e-6 m)."""
+    seg = demo.result("redundant").plan.segments[0]
+    law = seg.cart
+    assert law.positions.shape == (len(seg.motion.times), 2)
+    log, position = _fk_errors(demo.methods[0].plan.robot, seg.motion, law)
+    assert float(log.max()) == pytest.approx(law.arm_error, abs=1e-10)  # the two models agree to ~1e-11
+    assert float(position.max()) < 2e-4
+    for a, (lo, hi) in enumerate(((0.0, 2.0), (-0.4, 0.4))):
+        assert np.all((law.positions[:, a] >= lo) & (law.positions[:, a] <= hi))
+
+
+def test_redundant_holds_each_axis_in_its_travel(short_twin):
+    """With the travel wide the scheme takes x below 0.48 m and y above 5e-5 m; with travel
+    ((0.48, 1), (-1e-3, 5e-5)) neither axis leaves it, and the rows still track the motion law."""
+    _, robot, motions = short_twin
+    motion = motions[0]
+    free = redundant_segment(robot, motion, ((0.0, 1.0), (-1e-3, 1e-3)))
+    assert free.positions[:, 0].min() < 0.48 and free.positions[:, 1].max() > 5e-5
+    held = redundant_segment(robot, motion, ((0.48, 1.0), (-1e-3, 5e-5)))
+    c = held.positions
+    assert np.all((c[:, 0] >= 0.48) & (c[:, 0] <= 1.0))
+    assert np.all((c[:, 1] >= -1e-3) & (c[:, 1] <= 5e-5))
+    assert c[:, 0].min() < 0.481  # held at the limit, not short of it by much
+    log, position = _fk_errors(robot, motion, held)
+    assert float(log.max()) == pytest.approx(held.arm_error, abs=1e-10)  # the two models agree to ~1e-11
+    assert float(position.max()) < 2e-4
+
+
+def test_redundant_one_axis_travel_forms_agree():
+    """On a rail the travel may be given as (lower, upper) or as ((lower, upper),): the same rows."""
+    program = load_program(PROGRAMS / "ur3_line.yaml")
+    robot, motions = prepare(program)
+    a = redundant_segment(robot, motions[0], program.cart.travel[0])
+    b = redundant_segment(robot, motions[0], program.cart.travel)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.arm, b.arm)

@@ -1,0 +1,70 @@
+"""The cart laws' cubic Hermite splines (cobotplan.cart.spline): the planar rows are the one-axis rows of each
+axis on the interleaved unknowns, the objective's band is the integral it stands for, and a piece lies within its
+Bézier control points."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cobotplan.cart.spline import (
+    HermiteSpline,
+    PlanarSpline,
+    acceleration_rows,
+    control_point_rows,
+    interleave,
+    interleave_band,
+    objective_band,
+    planar_value_rows,
+    speed_rows,
+)
+
+
+def test_planar_rows_evaluate_the_planar_spline():
+    """Rows on the interleaved unknowns are the one-axis rows of each axis, and a·x(t) + b·y(t) rows are
+    the spline's values; the objective's band is the sum of ∫ẋ² + τ²ẍ² of both axes (dense quadrature)."""
+    rng = np.random.default_rng(7)
+    knots = np.cumsum(np.r_[0.0, rng.uniform(0.1, 0.4, 12)])
+    n = 4 * len(knots)
+    z = rng.normal(size=n)
+    spline = PlanarSpline.from_unknowns(knots, z)
+    t = rng.uniform(knots[0], knots[-1], 50)
+    a, b = rng.normal(size=50), rng.normal(size=50)
+    rows = planar_value_rows(knots, t, a, b, np.zeros(50), np.zeros(50))
+    assert rows.width == 8
+    c = spline.at(t)[0]
+    assert np.allclose(rows.apply(z), a * c[:, 0] + b * c[:, 1], atol=1e-12)
+    for axis in (0, 1):
+        own = np.empty(2 * len(knots))
+        own[0::2], own[1::2] = z[2 * axis::4], z[2 * axis + 1::4]
+        for family in (*speed_rows(knots, 0.3), *acceleration_rows(knots, 0.7), *control_point_rows(knots, 0, 1)):
+            mapped = interleave(family, axis, n)
+            assert mapped.width <= 6
+            assert np.allclose(mapped.apply(z), family.apply(own), atol=1e-12)
+    tau = 0.5
+    band = interleave_band(objective_band(knots, tau))
+    dense = np.zeros((n, n))
+    kd = len(band) - 1
+    for d in range(kd + 1):
+        for j in range(d, n):
+            dense[j - d, j] = dense[j, j - d] = band[kd - d, j]
+    integral = 0.0  # midpoint rule per piece (c̈ jumps at the knots)
+    for t0, t1 in zip(knots[:-1], knots[1:]):
+        tt = t0 + (t1 - t0) * (np.arange(4000) + 0.5) / 4000
+        v, acc = spline.at(tt)[1], spline.acceleration(tt)
+        integral += (t1 - t0) * float(np.mean(np.sum(v**2, axis=1) + tau**2 * np.sum(acc**2, axis=1)))
+    assert 0.5 * z @ dense @ z == pytest.approx(integral, rel=1e-6)
+
+
+def test_control_points_bound_the_whole_piece():
+    """A cubic piece lies within the range of its four Bézier control points (the box rows' claim)."""
+    rng = np.random.default_rng(3)
+    knots = np.cumsum(np.r_[0.0, rng.uniform(0.1, 0.5, 30)])
+    law = HermiteSpline(knots, rng.normal(size=len(knots)), 3 * rng.normal(size=len(knots)))
+    values, out_, in_ = control_point_rows(knots, -np.inf, np.inf)
+    own = np.empty(2 * len(knots))
+    own[0::2], own[1::2] = law.values, law.slopes
+    points = np.column_stack([values.apply(own)[:-1], out_.apply(own), in_.apply(own), values.apply(own)[1:]])
+    for i in range(len(knots) - 1):
+        x = law.at(np.linspace(knots[i], knots[i + 1], 201))[0]
+        assert points[i].min() - 1e-12 <= x.min() and x.max() <= points[i].max() + 1e-12
