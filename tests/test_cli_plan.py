@@ -2,9 +2,12 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import PROGRAMS
 from props import check_trajectory
+from test_outputs_csv import parse_csv
+from two_axes import PLANAR_XY, planned
 from typer.testing import CliRunner
 
 from cobotplan.cli import app
@@ -106,3 +109,15 @@ def test_verbose_table_names_each_solver(paper_program, tmp_path, method):
     assert "solver" in result.output
     assert "IK analytic" in result.output
     assert out.exists()
+
+
+def test_plan_command_writes_two_cart_columns_in_mm(tmp_path):
+    out = tmp_path / "r.csv"
+    result = CliRunner().invoke(app, ["-q", "plan", str(PLANAR_XY), "--rate", "125", "--velocities", "--units", "deg",
+                                      "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    header, table = parse_csv(out.read_text())
+    assert header[:3] == ["t", "cart_x_mm", "cart_y_mm"] and header[9:11] == ["cart_x_mm_vel", "cart_y_mm_vel"]
+    assert len(header) == table.shape[1] == 17
+    traj = planned(125.0).trajectory
+    np.testing.assert_array_equal(table[:, 1:3], traj.joints[:, :2] * 1000.0)

@@ -1,4 +1,6 @@
-"""Trajectory CSV and atomic writing (cobotplan.outputs.csv), and joining segments (trajectory)."""
+"""The trajectory CSV and atomic writing (cobotplan.outputs.csv): 12 significant digits, the header, the
+terminator, an atomic write that leaves the target untouched on failure; and the CSV of rows at a rate, with
+velocities, in SI and in mm/deg, on one and two cart axes."""
 
 from __future__ import annotations
 
@@ -11,10 +13,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import PROGRAMS
+from two_axes import planned
 
 from cobotplan.outputs import csv as export
 from cobotplan.outputs.csv import csv_text, write_atomic
-from cobotplan.plan import Trajectory, join_segments
+from cobotplan.plan import Trajectory, plan_program
+from cobotplan.program import load_program
 
 UR_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
              "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
@@ -100,31 +105,6 @@ def test_csv_of_integer_valued_rows_still_parses_as_floats():
     _, values, _ = _parse(csv_text(traj))
     assert np.array_equal(np.array(values)[:, 1:], traj.joints)
     assert np.array_equal(np.array(values)[:, 0], traj.times)
-
-
-# -- joining segments ------------------------------------------------------------------------
-
-
-def test_join_segments_shares_each_waypoint_row_once():
-    seg1_t = np.linspace(0.0, 2.0, 5)
-    seg2_t = np.linspace(2.0, 5.0, 4)
-    seg3_t = np.linspace(5.0, 5.5, 2)
-    rng = np.random.default_rng(3)
-    rows = []
-    last = rng.normal(size=7)
-    for t in (seg1_t, seg2_t, seg3_t):
-        q = rng.normal(size=(len(t), 7))
-        q[0] = last  # segments meet at the waypoint's configuration
-        last = q[-1]
-        rows.append((t, q))
-    traj = join_segments(rows, UR_JOINTS)
-    assert len(traj.times) == 5 + 4 + 2 - 2
-    assert np.all(np.diff(traj.times) > 0)  # no time twice
-    assert traj.waypoint_rows == (0, 4, 7, 8)
-    assert [traj.times[k] for k in traj.waypoint_rows] == [0.0, 2.0, 5.0, 5.5]
-    for (t, q), a, b in zip(rows, traj.waypoint_rows[:-1], traj.waypoint_rows[1:]):
-        assert np.array_equal(traj.joints[a:b + 1], q)
-        assert np.array_equal(traj.times[a:b + 1], t)
 
 
 # -- atomic writing --------------------------------------------------------------------------
@@ -227,3 +207,96 @@ def test_write_atomic_failure_before_fdopen_closes_the_descriptor(tmp_path, monk
             write_atomic(target, "x\n")
     assert list(tmp_path.iterdir()) == []  # the temporary file itself is removed
     assert _open_fds() - before == set(), "file descriptors leaked"
+
+
+# -- the CSV at a rate, with velocities, in SI and in mm/deg ------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def plans():
+    cache = {}
+
+    def get(path: Path):
+        if path not in cache:
+            cache[path] = plan_program(load_program(path))
+            assert cache[path].ok, cache[path].findings
+        return cache[path]
+
+    return get
+
+
+@pytest.fixture(scope="module")
+def resampled():
+    """The plan of a program at a rate (cached)."""
+    cache = {}
+
+    def get(path: Path, rate: float, **kw):
+        key = (path, rate, tuple(sorted(kw.items())))
+        if key not in cache:
+            cache[key] = plan_program(load_program(path), rate_hz=rate, **kw)
+        return cache[key]
+
+    return get
+
+
+def parse_csv(text: str) -> tuple[list[str], np.ndarray]:
+    rows = list(csv.reader(io.StringIO(text)))
+    return rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
+
+
+MULTI = PROGRAMS / "ur10_multi_segment.yaml"
+
+
+def test_csv_default_is_the_format(plans):
+    traj = plans(MULTI).trajectory
+    lines = [",".join(traj.header)]
+    for t, q in zip(traj.times.tolist(), traj.joints.tolist()):
+        lines.append(",".join(map(repr, [t, *q])))
+    assert csv_text(traj) == "\n".join(lines) + "\n"
+    assert csv_text(traj, velocities=False, units="si") == csv_text(traj)
+
+
+def test_csv_velocities_and_degrees(resampled):
+    r = resampled(MULTI, 500.0, velocities=True)
+    traj = r.trajectory
+    names = list(traj.joint_names)
+    header, si = parse_csv(csv_text(traj, velocities=True))
+    assert header == ["t", "cart", *names, "cart_vel", *(f"{n}_vel" for n in names)]
+    np.testing.assert_allclose(si[:, 8:], np.gradient(traj.joints, traj.times, axis=0), rtol=0, atol=1e-12)
+    assert np.all(r.rate.velocities[0] == 0.0)  # rest at P1 (quintic): exactly, and nearly on the rows
+    assert np.abs(si[0, 8:]).max() < 1e-3
+    header, exact = parse_csv(csv_text(traj, velocities=r.rate.velocities))
+    np.testing.assert_array_equal(exact[:, 8:], r.rate.velocities + 0.0)
+    text = csv_text(traj, velocities=r.rate.velocities, units="deg")
+    assert "-0.0," not in text
+    header, deg = parse_csv(text)
+    assert header == ["t", "cart_mm", *(f"{n}_deg" for n in names),
+                      "cart_mm_vel", *(f"{n}_deg_vel" for n in names)]
+    np.testing.assert_array_equal(deg[:, 0], traj.times)
+    np.testing.assert_allclose(deg[:, 1], traj.joints[:, 0] * 1000, rtol=1e-15)
+    np.testing.assert_allclose(deg[:, 2:8], np.degrees(traj.joints[:, 1:]), rtol=1e-15, atol=1e-12)
+    np.testing.assert_allclose(deg[:, 8], r.rate.velocities[:, 0] * 1000, rtol=1e-15, atol=1e-15)
+    np.testing.assert_allclose(deg[:, 9:], np.degrees(r.rate.velocities[:, 1:]), rtol=1e-15, atol=1e-12)
+    with pytest.raises(ValueError, match="units"):
+        csv_text(traj, units="rad")
+    with pytest.raises(ValueError, match="shape"):
+        csv_text(traj, velocities=r.rate.velocities[:-1])
+
+
+@pytest.mark.parametrize("units", ["si", "deg"])
+def test_csv_with_velocities_has_both_cart_columns(units):
+    result = planned(125.0)
+    traj, vel = result.trajectory, result.rate.velocities
+    header, table = parse_csv(csv_text(traj, vel, units))
+    if units == "si":
+        names = ["cart_x", "cart_y", *UR_JOINTS]
+        scale = np.ones(8)
+    else:
+        names = ["cart_x_mm", "cart_y_mm", *(f"{n}_deg" for n in UR_JOINTS)]
+        scale = np.r_[1000.0, 1000.0, np.full(6, 180.0 / np.pi)]
+    assert header == ["t", *names, *(f"{n}_vel" for n in names)]
+    np.testing.assert_array_equal(table[:, 0], traj.times)
+    np.testing.assert_array_equal(table[:, 1:9], traj.joints * scale)
+    np.testing.assert_array_equal(table[:, 9:], (vel + 0.0) * scale)
+    if units == "deg":  # the y axis in mm too: 0.1 m is 100 mm at the start
+        assert table[0, 1:3].tolist() == [500.0, 100.0]

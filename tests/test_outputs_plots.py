@@ -1,32 +1,26 @@
-"""The figures and the report on a planar cart (``cart.axes: [x, y]``): they are drawn, and what they
-draw is the plan's, checked against computations made here.
+"""The figures (cobotplan.outputs.plots): they are drawn, and what they draw is the plan's, checked against
+computations made here; mostly on a planar cart (``cart.axes: [x, y]``), and the paper's comparison, a multi-segment
+plan and the corridor of a one-axis plan.
 
 - The view from above: joint 1's axis is the carriage path plus ``axis_xy``; P's path is the forward
   kinematics of the plan's rows; the disks sit on P with radius r_C + margin.
 - x(t) and y(t): the forbidden slice is compared with a brute-force scan of the disk at the other
   axis's value; the laws keep out of it and inside their travel.
-- The report names both axes, stays within its size budget and replays the carriage in x and y
-  (the linear law of an infeasible segment is checked against its closed form).
+- The law of a refused segment is drawn dashed on both axes; a failing write leaves no file.
 
 The programs are tests/data/two_axes/ (tests/data/two_axes/generate.py).
 """
 
 from __future__ import annotations
 
-import base64
 import importlib.util
 import math
-import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-import umsgpack
 from conftest import PROGRAMS
 from matplotlib.patches import Circle
-from test_outputs_report import PAPER_REPORT_LIMIT, _Page
 from typer.testing import CliRunner
 
 from cobotplan.cli import app
@@ -273,70 +267,7 @@ def test_the_speed_figure_has_each_cart_axis_over_its_own_limit(near):
         assert max(lines[name].get_ydata()) <= 1.0 + 1e-6
 
 
-# -- the report --------------------------------------------------------------------------------------------------
-
-
-def _cart_track(config: dict) -> tuple[np.ndarray, dict]:
-    commands = [umsgpack.unpackb(base64.b64decode(c)) for c in config["commands"]]
-    animation = next(c for c in commands if c["type"] == "set_animation")
-    tracks = {a["path"]: a["clip"]["tracks"][0] for a in animation["animations"]}
-    values = {p: np.frombuffer(t["values"].data, dtype=np.float32).reshape(-1, 3) for p, t in tracks.items()
-              if t["name"] == ".position"}
-    return values["/meshcat/cobotplan/cart"], values
-
-
-def test_the_report_of_a_two_axis_plan_names_both_axes_and_replays_x_and_y(near, tmp_path):
-    out = tmp_path / "near.html"
-    result = runner.invoke(app, ["report", str(DATA / "overtake_near.yaml"), "-o", str(out)])
-    assert result.exit_code == 0, result.output
-    size = out.stat().st_size
-    assert size <= PAPER_REPORT_LIMIT
-    text = out.read_text(encoding="utf-8")
-    rows = dict(re.findall(r"<tr><th>([^<]+)</th><td>([^<]*)</td></tr>", text))
-    assert rows["cart_x"] == "travel [0, 2] m along world x; max velocity 0.25 m/s, max acceleration 0.5 m/s²"
-    assert rows["cart_y"] == "travel [-0.5, 0.5] m along world y; max velocity 0.1 m/s, max acceleration 0.5 m/s²"
-    assert "rail" not in rows
-    assert "The robot on its planar cart (cart_x and cart_y)" in text
-    y = near.segments[0].joints[:, 1]
-    assert "cart_x 0.4 &rarr; 1.4 m (within [0.4, 1.4])" in text
-    assert f"cart_y 0 &rarr; 0 m (within [{y.min():.4g}, 0])" in text and y.min() < -0.1
-    page = _Page(text)
-    assert len(page.all("img")) == 3 * len(near.segments)
-    # the carriage moves in x and y: the cart's track is the rows' cart columns at the frame times
-    config = page.config()
-    cart, positions = _cart_track(config)
-    frames = np.minimum(np.arange(len(cart)) / config["fps"], config["duration"])
-    traj = near.trajectory
-    for k in (0, 1):
-        assert np.allclose(cart[:, k], np.interp(frames, traj.times, traj.joints[:, k]), atol=1e-6)
-    assert np.all(cart[:, 2] == 0.0) and np.ptp(cart[:, 1]) > 0.1
-    # the y rail rides along x with the carriage
-    rail_y = positions["/meshcat/cobotplan/rail_y"]
-    assert np.allclose(rail_y[:, 0], cart[:, 0] + near.robot.mount.translation[0], atol=1e-6)
-    assert np.all(rail_y[:, 1] == rail_y[0, 1])
-
-
-def test_an_infeasible_two_axis_report_shows_the_linear_law_and_opens_at_the_failure(tmp_path):
-    program = DATA / "overtake_crossing.yaml"
-    plan = plan_program(load_program(program))
-    seg = plan.segments[0]
-    assert seg.reason.value == "crossing"
-    out = tmp_path / "crossing.html"
-    result = runner.invoke(app, ["report", str(program), "-o", str(out)])
-    assert result.exit_code == 1, result.output
-    text = out.read_text(encoding="utf-8")
-    assert "No usable cart law" in text and "infeasible: crossing" in text
-    assert out.stat().st_size <= PAPER_REPORT_LIMIT
-    config = _Page(text).config()
-    # it opens where the cart, linear in time, comes nearest to the flange
-    m = seg.motion
-    cart = np.column_stack([0.4 + 0.1 * m.times, np.zeros_like(m.times)])
-    nearest = m.times[np.argmin(np.linalg.norm(m.positions[:, :2] - plan.robot.axis_xy - cart, axis=1))]
-    assert config["start"] == pytest.approx(nearest) and 4.0 < nearest < 6.0
-    cart, _ = _cart_track(config)
-    t = np.minimum(np.arange(len(cart)) / config["fps"], config["duration"])
-    # the cart linear in time between its taught positions (0.4, 0) and (1.4, 0) over 10 s
-    assert np.allclose(cart[:, 0], 0.4 + 0.1 * t, atol=1e-6) and np.allclose(cart[:, 1], 0.0, atol=1e-7)
+# -- the law of a refused segment, shown only ------------------------------------------------------------------
 
 
 def test_the_shown_only_law_is_drawn_dashed_on_both_axes(tmp_path):
@@ -353,21 +284,7 @@ def test_the_shown_only_law_is_drawn_dashed_on_both_axes(tmp_path):
     assert np.array_equal(_xy(base), view.rows[:, :2] + plan.robot.axis_xy)
 
 
-# -- the README's figure and the test programs -------------------------------------------------------------------
-
-
-def test_the_readme_figure_tool_writes_the_png_and_refuses_an_infeasible_program(tmp_path):
-    tool = ROOT / "tools" / "cart_law_figure.py"
-    out = tmp_path / "docs" / "two-axes.png"
-    done = subprocess.run([sys.executable, str(tool), str(DATA / "overtake_near.yaml"), "-o", str(out)],
-                          capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == f"wrote {out}" and out.read_bytes()[:8] == PNG_MAGIC
-    bad = tmp_path / "bad.png"
-    done = subprocess.run([sys.executable, str(tool), str(DATA / "overtake_crossing.yaml"), "-o", str(bad)],
-                          capture_output=True, text=True, timeout=300)
-    assert done.returncode == 1 and "crossing" in done.stderr and "nothing written" in done.stderr
-    assert not bad.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["docs"]
+# -- the two-axis test programs are their generator's (tests/data/two_axes/generate.py) ------------------------------
 
 
 def test_the_test_programs_are_the_generator_s():
@@ -378,50 +295,6 @@ def test_the_test_programs_are_the_generator_s():
         assert (DATA / f"overtake_{variant}.yaml").read_text() == module.program_text(variant), variant
     near_b, far_b = (load_program(DATA / f"overtake_{v}.yaml").waypoints[1].joints for v in ("near", "far"))
     assert abs(far_b[2] - near_b[2]) == pytest.approx(2 * math.pi, abs=0.05)  # the far side: a turn of joint 1 more
-
-
-# -- in a real browser ---------------------------------------------------------------------------------------------
-
-
-@pytest.fixture
-def browser(tmp_path):
-    from test_outputs_report_browser import CHROMIUM, Browser
-
-    if CHROMIUM is None:
-        pytest.skip("Chromium is not installed (apt-get install chromium); the report's browser tests need it")
-    b = Browser(tmp_path / "profile")
-    try:
-        yield b
-    finally:
-        b.close()
-
-
-def test_the_two_axis_report_plays_in_a_browser_and_the_scrubber_moves_the_carriage_in_x_and_y(near, browser,
-                                                                                               tmp_path):
-    out = tmp_path / "near.html"
-    assert runner.invoke(app, ["report", str(DATA / "overtake_near.yaml"), "-o", str(out)]).exit_code == 0
-    browser.open(out.as_uri())
-    browser.settle(0.5)
-    assert browser.errors() == []
-    assert browser.evaluate("document.querySelectorAll('img.figure').length") == 6
-    assert browser.evaluate("[...document.images].every(i => i.complete && i.naturalWidth > 0)") is True
-    replay = "window.cobotplanReplays['cobotplan-replay']"
-    cart = f"{replay}.find({replay}.config.cart)"
-    rail = f"{replay}.find(['meshcat', 'cobotplan', 'rail_y'])"
-    traj = near.trajectory
-    seen = {}
-    for t in (0.0, 5.0, 14.0):
-        browser.evaluate(f"""(() => {{
-            const s = document.querySelector('#cobotplan-replay input.cp-replay-time');
-            s.value = {t}; s.dispatchEvent(new Event('input'));
-        }})()""")
-        browser.settle(0.1)
-        x, y = browser.evaluate(f"[{cart}.position.x, {cart}.position.y]")
-        assert x == pytest.approx(np.interp(t, traj.times, traj.joints[:, 0]), abs=2e-4)
-        assert y == pytest.approx(np.interp(t, traj.times, traj.joints[:, 1]), abs=2e-4)
-        assert browser.evaluate(f"{rail}.position.x") == pytest.approx(x, abs=1e-6)  # the y rail rides along x
-        seen[t] = (x, y)
-    assert seen[5.0][1] < -0.15 and seen[14.0][0] > seen[5.0][0] > seen[0.0][0]  # sideways round P, then on along x
 
 
 # -- the paper's comparison and a multi-segment plan (one cart axis) ---------------------------------------------
@@ -481,3 +354,23 @@ def test_a_failing_plot_leaves_no_file(paper, tmp_path, monkeypatch):
     with pytest.raises(OSError, match="disk full"):
         plot_plan(paper.result("corridor").plan, tmp_path)
     assert list(tmp_path.iterdir()) == []
+
+
+# -- the corridor of a one-axis plan ---------------------------------------------------------------------------
+
+
+def test_the_corridor_holds_the_law_and_its_edges_are_the_region_s(paper_program):
+    from cobotplan.cart.region import region
+    from cobotplan.outputs.plots import corridor
+    from cobotplan.verify import Bounds
+
+    plan = plan_program(load_program(paper_program))
+    seg = plan.segments[0]
+    reg = region(seg.motion, plan.robot.axis_xy, Bounds.of(plan.program).clearance)
+    law = seg.joints[:, 0]
+    lo, hi = corridor(reg, law, (0.0, 1.0))
+    assert np.all(lo <= law + 1e-12) and np.all(law <= hi + 1e-12)
+    inside = reg.present
+    assert inside.any() and (~inside).any()
+    assert np.all((hi[inside] == reg.lower[inside]) | (lo[inside] == reg.upper[inside]))
+    assert np.all(lo[~inside] == 0.0) and np.all(hi[~inside] == 1.0)

@@ -1,25 +1,24 @@
-"""``cobotplan report``: the page's structure, figures, verdicts, exit codes and atomic write, and the
-replay builder's scene and frames (without a browser; tests/test_report_browser.py opens the page)."""
+"""The HTML report (cobotplan.outputs.report, through ``cobotplan report``): the page's structure, size, figures,
+verdicts and hints, and where its replay opens; on one cart axis and on two (it names both axes and replays the
+carriage in x and y; the linear law of an infeasible segment is checked against its closed form). Without a
+browser: test_outputs_report_browser.py opens the page; the replay's scene is in test_outputs_replay.py, the
+command's exit codes and write in test_cli_report.py."""
 
 from __future__ import annotations
 
 import base64
 import json
 import re
-import subprocess
-import sys
 from html.parser import HTMLParser
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 import pytest
 import umsgpack
 from typer.testing import CliRunner
 
 from cobotplan.check import check_file
 from cobotplan.cli import app
-from cobotplan.outputs import replay as rp
 from cobotplan.plan import plan_program
 from cobotplan.program import load_program
 
@@ -188,240 +187,78 @@ def _escape(text: str) -> str:
     return html.escape(text)
 
 
-# -- exit codes and the write -------------------------------------------------------------
+# -- two cart axes (tests/data/two_axes/) -----------------------------------------------------------------------
 
 
-def test_a_plan_that_fails_with_the_chosen_method_exits_1_with_the_report_written(tmp_path):
-    out = tmp_path / "linear.html"
-    result = runner.invoke(app, ["report", str(PROGRAMS / "paper_ur10_line.yaml"), "-o", str(out), "-m", "linear"])
-    assert result.exit_code == 1, result.output
-    text = out.read_text()
-    plan = plan_program(load_program(PROGRAMS / "paper_ur10_line.yaml"), "linear")
-    assert not plan.ok
-    assert f"linear failed: {plan.segments[0].reason}" in text
-    for finding in plan.findings:
-        assert _escape(finding.message) in text
-        assert f"{plan.label(finding)}: {finding.message}" in result.output.replace("\n", " ")
-
-
-def test_bad_input_exits_2_and_writes_nothing(tmp_path):
-    bad = tmp_path / "bad.yaml"
-    bad.write_text((PROGRAMS / "paper_ur10_line.yaml").read_text().replace("radius: 0.2", "radius: -0.2"))
-    out = tmp_path / "r.html"
-    out.write_text("previous")
-    result = runner.invoke(app, ["report", str(bad), "-o", str(out)])
-    assert result.exit_code == 2 and "error:" in result.output and "radius" in result.output
-    assert out.read_text() == "previous"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml", "r.html"]
-
-
-@pytest.mark.parametrize("args, message", [
-    (["-o", "{tmp}/missing/r.html"], "folder '{tmp}/missing' does not exist"),
-    (["-o", "{tmp}"], "it is a directory"),
-    (["-o", "{tmp}/r.html", "--method", "teleport"], "'teleport' is not one of 'corridor', 'variational', 'linear', 'redundant'"),
-])
-def test_usage_errors_exit_2(tmp_path, args, message):
-    args = [a.format(tmp=tmp_path) for a in args]
-    result = runner.invoke(app, ["report", str(PROGRAMS / "paper_ur10_line.yaml"), *args])
-    assert result.exit_code == 2 and message.format(tmp=tmp_path) in result.output
-    assert list(tmp_path.iterdir()) == []
-
-
-def test_the_write_is_atomic(tmp_path, monkeypatch):
-    import cobotplan.outputs.csv as csv_module
-
-    out = tmp_path / "r.html"
-    out.write_text("previous")
-    real = csv_module.os.replace
-
-    def refuse(src, dst):
-        raise OSError(28, "No space left on device")
-
-    monkeypatch.setattr(csv_module.os, "replace", refuse)
-    result = runner.invoke(app, ["report", str(PROGRAMS / "ur3_line.yaml"), "-o", str(out)])
-    monkeypatch.setattr(csv_module.os, "replace", real)
-    assert result.exit_code == 2 and "No space left on device" in result.output
-    assert out.read_text() == "previous" and [p.name for p in tmp_path.iterdir()] == ["r.html"]
-
-
-def test_other_commands_do_not_import_the_report_s_libraries():
-    code = ("import sys, cobotplan.cli, cobotplan.plan, cobotplan.check; "
-            "print(sorted(m for m in ('meshcat', 'matplotlib', 'umsgpack') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
-
-
-# -- the replay builder -------------------------------------------------------------------
+DATA = ROOT / "tests" / "data" / "two_axes"
 
 
 @pytest.fixture(scope="module")
-def ur10():
-    from cobotplan.robot import load_robot
-
-    return load_robot("ur10", None, "tool0", pin.SE3.Identity())
-
-
-def _commands(replay: rp.Replay) -> list[dict]:
-    data = re.search(r'<script type="application/json" id="[^"]+">(.*?)</script>', replay.fragment, re.S).group(1)
-    return [umsgpack.unpackb(base64.b64decode(c)) for c in json.loads(data)["commands"]]
+def near():
+    """The base overtakes the flange on the near side, then carries the arm on (two segments)."""
+    plan = plan_program(load_program(DATA / "overtake_near.yaml"))
+    assert plan.ok and plan.robot.axes == 2
+    return plan
 
 
-def _tracks(commands: list[dict]) -> dict[str, dict[str, np.ndarray]]:
+def _cart_track(config: dict) -> tuple[np.ndarray, dict]:
+    commands = [umsgpack.unpackb(base64.b64decode(c)) for c in config["commands"]]
     animation = next(c for c in commands if c["type"] == "set_animation")
-    out = {}
-    for a in animation["animations"]:
-        out[a["path"]] = {t["name"]: np.frombuffer(t["values"].data, dtype=np.float32) for t in a["clip"]["tracks"]}
-    return out
+    tracks = {a["path"]: a["clip"]["tracks"][0] for a in animation["animations"]}
+    values = {p: np.frombuffer(t["values"].data, dtype=np.float32).reshape(-1, 3) for p, t in tracks.items()
+              if t["name"] == ".position"}
+    return values["/meshcat/cobotplan/cart"], values
 
 
-def _rows(robot, count: int, seed: int = 0, cart_axes: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    rng = np.random.default_rng(seed)
-    times = np.linspace(0.0, 2.0, count)
-    arm = np.cumsum(rng.normal(0.0, 0.2, (count, 6)), axis=0)
-    cart = np.column_stack([np.linspace(0.1, 0.6, count), np.linspace(-0.2, 0.3, count)])[:, :cart_axes]
-    return times, np.column_stack([cart, arm])
+def test_the_report_of_a_two_axis_plan_names_both_axes_and_replays_x_and_y(near, tmp_path):
+    out = tmp_path / "near.html"
+    result = runner.invoke(app, ["report", str(DATA / "overtake_near.yaml"), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    size = out.stat().st_size
+    assert size <= PAPER_REPORT_LIMIT
+    text = out.read_text(encoding="utf-8")
+    rows = dict(re.findall(r"<tr><th>([^<]+)</th><td>([^<]*)</td></tr>", text))
+    assert rows["cart_x"] == "travel [0, 2] m along world x; max velocity 0.25 m/s, max acceleration 0.5 m/s²"
+    assert rows["cart_y"] == "travel [-0.5, 0.5] m along world y; max velocity 0.1 m/s, max acceleration 0.5 m/s²"
+    assert "rail" not in rows
+    assert "The robot on its planar cart (cart_x and cart_y)" in text
+    y = near.segments[0].joints[:, 1]
+    assert "cart_x 0.4 &rarr; 1.4 m (within [0.4, 1.4])" in text
+    assert f"cart_y 0 &rarr; 0 m (within [{y.min():.4g}, 0])" in text and y.min() < -0.1
+    page = _Page(text)
+    assert len(page.all("img")) == 3 * len(near.segments)
+    # the carriage moves in x and y: the cart's track is the rows' cart columns at the frame times
+    config = page.config()
+    cart, positions = _cart_track(config)
+    frames = np.minimum(np.arange(len(cart)) / config["fps"], config["duration"])
+    traj = near.trajectory
+    for k in (0, 1):
+        assert np.allclose(cart[:, k], np.interp(frames, traj.times, traj.joints[:, k]), atol=1e-6)
+    assert np.all(cart[:, 2] == 0.0) and np.ptp(cart[:, 1]) > 0.1
+    # the y rail rides along x with the carriage
+    rail_y = positions["/meshcat/cobotplan/rail_y"]
+    assert np.allclose(rail_y[:, 0], cart[:, 0] + near.robot.mount.translation[0], atol=1e-6)
+    assert np.all(rail_y[:, 1] == rail_y[0, 1])
 
 
-def test_the_link_nodes_replay_pinocchio_s_forward_kinematics(ur10):
-    """Composing the animated nodes (cart, mount, each joint's placement) gives pinocchio's
-    joint placements in the world, frame by frame."""
-    times, rows = _rows(ur10, 61)
-    replay = rp.replay(ur10, times, rows, 0.2, np.zeros((0, 3)), fps=30.0)
-    tracks = _tracks(_commands(replay))
-    assert list(tracks) == [replay.cart_path, *replay.nodes]
-    data = ur10.model.createData()
-    for f in (0, 17, 60):  # frames fall on the rows here (61 rows over 2 s at 30 fps)
-        pin.forwardKinematics(ur10.model, data, rows[f, 1:])
-        world = pin.SE3(np.eye(3), tracks[replay.cart_path][".position"].reshape(-1, 3)[f].astype(float)) * ur10.mount
-        for j, path in enumerate(replay.nodes, start=1):
-            x, y, z, w = tracks[path][".quaternion"].reshape(-1, 4)[f].astype(float)
-            step = pin.SE3(pin.Quaternion(w, x, y, z).normalized().matrix(), ur10.model.jointPlacements[j].translation)
-            world = world * step
-            expected = ur10.base_in_world(rows[f, 0]) * data.oMi[j]
-            assert np.allclose(world.homogeneous, expected.homogeneous, atol=2e-6), (f, path)
-
-
-def test_frames_interpolate_the_rows_and_hold_rows_that_are_not_finite():
-    times = np.array([0.0, 0.5, 1.0, 1.05])
-    rows = np.array([[0.0, 0.0], [1.0, 10.0], [np.nan, np.nan], [2.0, 20.0]])
-    t, frames = rp._frames(times, rows, 10.0)
-    assert np.allclose(t, [0, .1, .2, .3, .4, .5, .6, .7, .8, .9, 1.0, 1.05])
-    assert np.allclose(frames[:6, 0], t[:6] * 2.0)
-    assert np.allclose(frames[6:11, 0], 1.0)  # the NaN row holds its predecessor
-    assert frames[-1, 0] == 2.0
-
-
-def test_two_cart_axes_move_the_carriage_in_x_and_y(ur10):
-    times, rows = _rows(ur10, 61, cart_axes=2)
-    replay = rp.replay(ur10, times, rows, 0.2, np.zeros((0, 3)), cart_axes=("x", "y"), fps=30.0)
-    cart = _tracks(_commands(replay))[replay.cart_path][".position"].reshape(-1, 3)
-    assert np.allclose(cart[:, 0], rows[:, 0], atol=1e-6) and np.allclose(cart[:, 1], rows[:, 1], atol=1e-6)
-    assert np.all(cart[:, 2] == 0.0)
-    paths = [c["path"] for c in _commands(replay) if c["type"] == "set_object"]
-    assert "/meshcat/cobotplan/rail_x" in paths and "/meshcat/cobotplan/rail_y" in paths
-
-
-def test_meshes_come_from_the_urdf_and_an_arm_without_them_gets_links(ur10):
-    times, rows = _rows(ur10, 11)
-    geometry = rp.robot_geometry(ur10, meshes="collision")
-    assert geometry is not None and len(geometry.geometryObjects) >= 7
-    with_meshes = _commands(rp.replay(ur10, times, rows, 0.2, np.zeros((0, 3)), geometry=geometry))
-    plain = rp.replay(ur10, times, rows, 0.2, np.zeros((0, 3)), geometry=None)
-    bare = _commands(plain)
-
-    def objects(commands, node):
-        return [c for c in commands if c["type"] == "set_object" and c["path"].startswith(node + "/")
-                and c["path"].count("/") == node.count("/") + 1]
-
-    for node in plain.nodes:
-        meshes = [c["object"]["geometries"][0] for c in objects(with_meshes, node)]
-        assert any(g["type"] == "BufferGeometry" for g in meshes), node
-        shapes = [c["object"]["geometries"][0]["type"] for c in objects(bare, node)]
-        assert "CylinderGeometry" in shapes, node
-    # every mesh of the URDF is drawn, under the node of its parent joint
-    mesh_paths = {c["path"].rsplit("/", 1)[-1] for c in with_meshes if c["type"] == "set_object"}
-    assert {o.name for o in geometry.geometryObjects} <= mesh_paths
-
-
-def test_the_cylinder_has_radius_r_c_on_joint_1_s_axis(ur10):
-    times, rows = _rows(ur10, 11)
-    commands = _commands(rp.replay(ur10, times, rows, 0.37, np.array([[0.5, 0.1, 0.2], [0.6, 0.1, 1.4]])))
-    cylinder = next(c for c in commands if c["type"] == "set_object" and c["path"].endswith("/cart/cylinder"))
-    assert cylinder["object"]["geometries"][0]["radiusTop"] == 0.37
-    pose = next(c for c in commands if c["type"] == "set_transform" and c["path"].endswith("/cart/cylinder"))
-    matrix = np.array(pose["matrix"]).reshape(4, 4).T
-    assert np.allclose(matrix[:2, 3], ur10.axis_xy) and np.allclose(matrix[:3, 1], [0, 0, 1])
-    assert cylinder["object"]["geometries"][0]["height"] > 1.2  # spans the path's heights
-
-
-@pytest.mark.parametrize("kwargs, message", [
-    ({"rows": np.zeros((5, 6))}, "rows must have shape (5, 7)"),
-    ({"cart_axes": ("z",)}, "cart axes must be distinct names among x, y"),
-    ({"times": np.array([0.0, 1.0, 1.0, 2.0, 3.0])}, "times must be increasing"),
-])
-def test_the_builder_refuses_data_that_does_not_fit(ur10, kwargs, message):
-    args = {"times": np.linspace(0, 1, 5), "rows": np.zeros((5, 7)), "cart_axes": ("x",)} | kwargs
-    with pytest.raises(ValueError, match=re.escape(message)):
-        rp.replay(ur10, args["times"], args["rows"], 0.2, np.zeros((0, 3)), cart_axes=args["cart_axes"])
-
-
-def test_start_time_is_clipped_to_the_replay(ur10):
-    times, rows = _rows(ur10, 11)
-    for start, expected in ((-5.0, 0.0), (1.25, 1.25), (99.0, 2.0)):
-        replay = rp.replay(ur10, times + 3.0, rows, 0.2, np.zeros((0, 3)), start_time=start + 3.0)
-        data = re.search(r'<script type="application/json" id="[^"]+">(.*?)</script>', replay.fragment, re.S)
-        assert json.loads(data.group(1))["start"] == pytest.approx(expected)
-
-
-def test_the_corridor_holds_the_law_and_its_edges_are_the_region_s(paper_program):
-    from cobotplan.cart.region import region
-    from cobotplan.outputs.plots import corridor
-    from cobotplan.verify import Bounds
-
-    plan = plan_program(load_program(paper_program))
+def test_an_infeasible_two_axis_report_shows_the_linear_law_and_opens_at_the_failure(tmp_path):
+    program = DATA / "overtake_crossing.yaml"
+    plan = plan_program(load_program(program))
     seg = plan.segments[0]
-    reg = region(seg.motion, plan.robot.axis_xy, Bounds.of(plan.program).clearance)
-    law = seg.joints[:, 0]
-    lo, hi = corridor(reg, law, (0.0, 1.0))
-    assert np.all(lo <= law + 1e-12) and np.all(law <= hi + 1e-12)
-    inside = reg.present
-    assert inside.any() and (~inside).any()
-    assert np.all((hi[inside] == reg.lower[inside]) | (lo[inside] == reg.upper[inside]))
-    assert np.all(lo[~inside] == 0.0) and np.all(hi[~inside] == 1.0)
-
-
-def _urdf_program(tmp_path: Path, urdf: Path) -> Path:
-    text = (PROGRAMS / "paper_ur10_line.yaml").read_text()
-    text = text.replace("  model: ur10\n", f"  urdf: {urdf}\n").replace("step: 0.03947108742845865", "step: 0.5")
-    program = tmp_path / "urdf_line.yaml"
-    program.write_text(text)
-    return program
-
-
-def test_a_urdf_arm_is_drawn_with_its_meshes_or_with_links_when_they_cannot_be_found(tmp_path):
-    from cobotplan.robot.model import _erd_urdf
-
-    shipped = _erd_urdf("ur10")
-    copied = tmp_path / "ur10_copy.urdf"  # its package:// meshes cannot be found from here
-    copied.write_text(shipped.read_text())
-    for urdf, kind in ((shipped, "BufferGeometry"), (copied, "CylinderGeometry")):
-        program = _urdf_program(tmp_path, urdf)
-        out = tmp_path / f"{urdf.stem}.html"
-        result = runner.invoke(app, ["report", str(program), "-o", str(out)])
-        assert result.exit_code == 0, result.output
-        config = _Page(out.read_text()).config()
-        commands = [umsgpack.unpackb(base64.b64decode(c)) for c in config["commands"]]
-        shoulder = "/" + "/".join(config["links"][0])
-        kinds = {c["object"]["geometries"][0]["type"] for c in commands
-                 if c["type"] == "set_object" and c["path"].startswith(shoulder + "/")
-                 and c["path"].count("/") == shoulder.count("/") + 1}
-        assert kind in kinds, (urdf, kinds)
-
-
-def test_a_replay_alone_is_a_complete_page(ur10):
-    times, rows = _rows(ur10, 11)
-    replay = rp.replay(ur10, times, rows, 0.2, np.zeros((0, 3)), element_id="alone")
-    page = replay.document("just the replay")
-    assert page.startswith("<!DOCTYPE html>") and "<title>just the replay</title>" in page
-    assert page.index(replay.library) < page.index(replay.fragment)
-    assert 'id="alone"' in replay.fragment and replay.frames == 61 and replay.duration == pytest.approx(2.0)
+    assert seg.reason.value == "crossing"
+    out = tmp_path / "crossing.html"
+    result = runner.invoke(app, ["report", str(program), "-o", str(out)])
+    assert result.exit_code == 1, result.output
+    text = out.read_text(encoding="utf-8")
+    assert "No usable cart law" in text and "infeasible: crossing" in text
+    assert out.stat().st_size <= PAPER_REPORT_LIMIT
+    config = _Page(text).config()
+    # it opens where the cart, linear in time, comes nearest to the flange
+    m = seg.motion
+    cart = np.column_stack([0.4 + 0.1 * m.times, np.zeros_like(m.times)])
+    nearest = m.times[np.argmin(np.linalg.norm(m.positions[:, :2] - plan.robot.axis_xy - cart, axis=1))]
+    assert config["start"] == pytest.approx(nearest) and 4.0 < nearest < 6.0
+    cart, _ = _cart_track(config)
+    t = np.minimum(np.arange(len(cart)) / config["fps"], config["duration"])
+    # the cart linear in time between its taught positions (0.4, 0) and (1.4, 0) over 10 s
+    assert np.allclose(cart[:, 0], 0.4 + 0.1 * t, atol=1e-6) and np.allclose(cart[:, 1], 0.0, atol=1e-7)

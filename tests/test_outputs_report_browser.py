@@ -2,7 +2,8 @@
 
 Skipped, with the reason shown, where Chromium is not installed (``apt-get install chromium``).
 The browser runs with every background service off, a fresh profile, DNS and proxy pointed
-nowhere, so a page that needed the network would fail; the tests also record every request.
+nowhere, so a page that needed the network would fail; the tests also record every request. On a two-axis
+program the scrubber moves the carriage in x and y.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ import pytest
 from typer.testing import CliRunner
 
 from cobotplan.cli import app
+from cobotplan.plan import plan_program
+from cobotplan.program import load_program
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None)
@@ -266,3 +269,48 @@ def test_an_infeasible_program_opens_at_its_failing_instant(browser, crossing_re
     shown = browser.evaluate("document.querySelector('#cobotplan-replay output.cp-replay-now').value")
     assert shown == f"t = {expected:.2f} s"
     assert "infeasible" in browser.evaluate("document.body.innerText")
+
+
+# -- two cart axes (tests/data/two_axes/overtake_near.yaml) -------------------------------------------------------
+
+
+DATA = ROOT / "tests" / "data" / "two_axes"
+
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def near():
+    """The base overtakes the flange on the near side, then carries the arm on (two segments)."""
+    plan = plan_program(load_program(DATA / "overtake_near.yaml"))
+    assert plan.ok and plan.robot.axes == 2
+    return plan
+
+
+def test_the_two_axis_report_plays_in_a_browser_and_the_scrubber_moves_the_carriage_in_x_and_y(near, browser,
+                                                                                               tmp_path):
+    out = tmp_path / "near.html"
+    assert runner.invoke(app, ["report", str(DATA / "overtake_near.yaml"), "-o", str(out)]).exit_code == 0
+    browser.open(out.as_uri())
+    browser.settle(0.5)
+    assert browser.errors() == []
+    assert browser.evaluate("document.querySelectorAll('img.figure').length") == 6
+    assert browser.evaluate("[...document.images].every(i => i.complete && i.naturalWidth > 0)") is True
+    replay = "window.cobotplanReplays['cobotplan-replay']"
+    cart = f"{replay}.find({replay}.config.cart)"
+    rail = f"{replay}.find(['meshcat', 'cobotplan', 'rail_y'])"
+    traj = near.trajectory
+    seen = {}
+    for t in (0.0, 5.0, 14.0):
+        browser.evaluate(f"""(() => {{
+            const s = document.querySelector('#cobotplan-replay input.cp-replay-time');
+            s.value = {t}; s.dispatchEvent(new Event('input'));
+        }})()""")
+        browser.settle(0.1)
+        x, y = browser.evaluate(f"[{cart}.position.x, {cart}.position.y]")
+        assert x == pytest.approx(np.interp(t, traj.times, traj.joints[:, 0]), abs=2e-4)
+        assert y == pytest.approx(np.interp(t, traj.times, traj.joints[:, 1]), abs=2e-4)
+        assert browser.evaluate(f"{rail}.position.x") == pytest.approx(x, abs=1e-6)  # the y rail rides along x
+        seen[t] = (x, y)
+    assert seen[5.0][1] < -0.15 and seen[14.0][0] > seen[5.0][0] > seen[0.0][0]  # sideways round P, then on along x

@@ -2,6 +2,11 @@
 yaml.safe_load, the bag read back with sqlite3 and a CDR decoder written here (independent of
 rosbags, which wrote it), and both re-interpolated with a quintic solved here from its six
 boundary conditions, held against the dense rows by pinocchio's forward kinematics at every row.
+
+With two cart axes (tests/data/two_axes/planar_xy.yaml) the goal's joints are the two rails then the arm's; each
+point is a row (positions and velocities exactly), its velocities the rows' finite differences within
+P * max|acceleration| (twice the Taylor bound), and the controller's quintic keeps each cart axis within 0.1 mm, the
+joints within 1e-3 rad, the flange within 0.1 mm in the carriage frame.
 """
 
 from __future__ import annotations
@@ -16,9 +21,10 @@ import pinocchio as pin
 import pytest
 import yaml
 from conftest import at_rate
+from two_axes import carriage_flange, planned, world_flange
 
 from cobotplan.outputs import ros2 as ros2_mod
-from cobotplan.outputs.decimate import Bound, Decimation, Deviation, Reference, decimate, deviation
+from cobotplan.outputs.decimate import Bound, Decimation, Deviation
 from cobotplan.outputs.ros2 import (
     DEFAULT_TOPIC,
     TooManyPoints,
@@ -327,148 +333,64 @@ def test_bag_topic_and_refusals(trajectory, tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["b"]
 
 
-# -- the decimation against brute force ------------------------------------------------------------------
+# -- two cart axes (tests/data/two_axes/planar_xy.yaml) ---------------------------------------------------------
 
 
-def test_greedy_knots_are_the_fewest_and_the_search_is_n_log_n(paper, paper_plan):
-    """On smooth rows under linear interpolation, the greedy count equals the least count that dynamic
-    programming finds over every segment (each measured by brute force);
-    the rows the search measures grow like N log N."""
-    traj = paper.trajectory
-    rows = traj.joints[::100][:150]  # 150 rows of the paper case, 0.8 s apart
-    ref = Reference(paper_plan.robot, rows, 1, cart=True)
-    measured = []
-
-    def linear(a, b, at):
-        measured.append(len(at))
-        w = ((at - a) / (b - a))[:, None]
-        return rows[a] + (rows[b] - rows[a]) * w
-
-    bound = Bound(flange=2e-5, joint=2e-4, cart=2e-5)
-    result = decimate(ref, linear, bound)
-    n = len(rows)
-    ok = np.zeros((n, n), dtype=bool)
-    for a in range(n):
-        for b in range(a + 1, n):
-            at = np.arange(a, b + 1)
-            got = rows[a] + (rows[b] - rows[a]) * ((at - a) / (b - a))[:, None]
-            err_j = np.abs(got - rows[at]).max(axis=0)
-            if err_j[1:].max() <= bound.joint and err_j[0] <= bound.cart:
-                f = np.linalg.norm(ref.flange_of(got[:, 1:]) - ref.flange[at], axis=1).max()
-                ok[a, b] = f <= bound.flange
-    fewest = np.full(n, np.inf)
-    fewest[0] = 1
-    for b in range(1, n):
-        for a in range(b):
-            if ok[a, b]:
-                fewest[b] = min(fewest[b], fewest[a] + 1)
-    assert len(result.knots) == fewest[-1] > 10
-    again = deviation(ref, linear, result.knots)
-    assert again == result.deviation and again.within(bound)
-    # N log N: the rows measured by the search, on the full 25,001 rows
-    measured.clear()
-    full = traj.joints
-    ref = Reference(paper_plan.robot, full, 1, cart=True)
-
-    def linear_full(a, b, at):
-        measured.append(len(at))
-        return full[a] + (full[b] - full[a]) * ((at - a) / (b - a))[:, None]
-
-    decimate(ref, linear_full, bound)
-    assert sum(measured) < 4 * len(full) * np.log2(len(full))
+@pytest.fixture(scope="module")
+def goal():
+    result = planned(125.0)
+    return result, ros2_trajectory(result.trajectory, result.rate.velocities, result.robot)
 
 
-# -- the command line ------------------------------------------------------------------------------------
+def test_ros2_goal_has_both_rails_and_the_rows(goal):
+    result, tr = goal
+    traj, vel, robot = result.trajectory, result.rate.velocities, result.robot
+    names, points = points_of_goal(goal_yaml(tr))
+    assert names == ["rail_x", "rail_y", *ARM]
+    period_ns = 8_000_000
+    t, rows = traj.times, traj.joints
+    period = 1.0 / 125.0
+    # Taylor: a difference quotient over h <= P of a velocity with |dv/dt| <= L is within L P / 2 of v;
+    # L is estimated by the rows' largest |dv/dt| (an interval's mean, not its sup), hence P L
+    sup_acc = np.abs(np.diff(vel, axis=0) / np.diff(t)[:, None]).max(axis=0)
+    tolerance = period * sup_acc + 1e-12
+    for p in points:
+        k, rest = divmod(p["ns"], period_ns)
+        assert rest == 0
+        assert len(p["positions"]) == len(p["velocities"]) == len(p["accelerations"]) == 8
+        assert p["positions"] == rows[k].tolist() and p["velocities"] == vel[k].tolist()
+        lo, hi = max(k - 1, 0), min(k + 1, len(t) - 1)
+        difference = (rows[hi] - rows[lo]) / (t[hi] - t[lo])
+        assert np.all(np.abs(difference - np.array(p["velocities"])) <= tolerance), (k, difference, p["velocities"])
+    assert {0, *traj.waypoint_rows} <= {p["ns"] // period_ns for p in points}
+    # both rails move in the goal itself
+    positions = np.array([p["positions"] for p in points])
+    assert np.ptp(positions[:, 0]) > 0.5 and np.ptp(positions[:, 1]) > 0.2
+    assert np.abs(np.array([p["velocities"] for p in points])[:, :2]).max() > 0.01
+    assert np.abs(np.array([p["accelerations"] for p in points])[:, :2]).max() > 0.01
+    # the controller's quintic at every row: each rail, the joints and the flange
+    at = np.array([round(Fraction(float(x)) * 10**9) for x in t], dtype=np.int64)
+    got = sample(points, at)
+    cart_err = np.abs(got[:, :2] - rows[:, :2]).max(axis=0)
+    joint_err = np.abs(got[:, 2:] - rows[:, 2:]).max()
+    flange_err = np.linalg.norm(carriage_flange(robot, got[:, 2:]) - carriage_flange(robot, rows[:, 2:]),
+                                axis=1).max()
+    assert np.all(cart_err <= CART_BOUND) and joint_err <= JOINT_BOUND and flange_err <= FLANGE_BOUND
+    world_err = np.linalg.norm(world_flange(robot, got) - world_flange(robot, rows), axis=1).max()
+    assert world_err <= FLANGE_BOUND + np.hypot(*cart_err) + 1e-12
+    print(f"two-axis goal at 125 Hz: {len(points)} points, cart x {cart_err[0] * 1000:.4f} mm, y "
+          f"{cart_err[1] * 1000:.4f} mm, joints {joint_err:.2e} rad, flange {flange_err * 1000:.4f} mm "
+          f"(world {world_err * 1000:.4f} mm)")
 
 
-def test_export_writes_every_output(tmp_path):
-    from typer.testing import CliRunner
-
-    from cobotplan.cli import app
-
-    out = tmp_path
-    result = CliRunner().invoke(app, ["export", str(PAPER), "--urscript", str(out / "p.script"), "--ros2",
-                                      str(out / "goal.yaml"), "--rosbag", str(out / "bag"), "--rate", "125",
-                                      "--rail-joint", "linear_axis", "--topic", "/rail_arm/joint_trajectory"])
-    assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in out.iterdir()) == ["bag", "goal.yaml", "p.cart.csv", "p.script"]
-    size = (out / "p.script").stat().st_size
-    assert size < 100_000
-    assert f"{size} bytes" in result.output and "wrote" in result.output
-    assert "allow_nonzero_velocity_at_trajectory_end" in result.output  # the paper case ends moving
-    names, points = points_of_goal((out / "goal.yaml").read_text())
-    assert names[0] == "linear_axis" and len(points) <= 1000
-    _, rows = read_bag(out / "bag")
-    assert rows[0][0] == "/rail_arm/joint_trajectory"
-    assert Cdr(bytes(rows[0][3])).joint_trajectory()["points"] == [dict(p, effort=[]) for p in points]
-    cart = np.loadtxt(out / "p.cart.csv", delimiter=",", skiprows=1)
-    assert cart[0, 0] == 0.1 and abs(cart[-1, 0] - 200.1) < 1e-9  # t + the lookahead time (default 0.1 s)
-    script = (out / "p.script").read_text()
-    assert "lookahead_time=0.1, gain=300)" in script and "t=0.008," in script
-
-
-@pytest.mark.parametrize(("args", "option", "words"), [
-    (["--gain", "50"], "--gain", "gain must be in [100, 2000]"),
-    (["--lookahead", "0.5"], "--lookahead", "lookahead_time must be in [0.03, 0.2]"),
-    (["--servoj-t", "0.003"], "--servoj-t", "whole number of controller periods"),
-    (["--start-output", "9"], "--start-output", "0..7"),
-    (["--start-output", "x"], "--start-output", "not an output number"),
-    (["--cart-delay", "2"], "--cart-delay", "cart delay must be in [0, 1]"),
-    (["--max-points", "1"], "--max-points", "max_points must be a whole number >= 2"),
-    (["--max-points", "3"], "--max-points", "points, more than max_points = 3 (use --max-points "),
-    (["--rail-joint", "2x"], "--rail-joint", "not a ROS name"),
-    (["--rail-joint", "elbow_joint"], "--rail-joint", "must differ"),
-    (["--topic", "a b"], "--topic", "not a ROS topic name"),
-])
-def test_export_option_errors_are_usage_errors(tmp_path, args, option, words):
-    from typer.testing import CliRunner
-
-    from cobotplan.cli import app
-
-    goal = tmp_path / "goal.yaml"
-    result = CliRunner().invoke(app, ["export", str(PAPER), "--urscript", str(tmp_path / "p.script"),
-                                      "--ros2", str(goal), *args])
-    assert result.exit_code == 2, result.output
-    assert f"error: {option}: " in result.output and words in result.output, result.output
-    assert list(tmp_path.iterdir()) == []  # nothing written
-
-
-def test_export_rate_must_be_positive(tmp_path):
-    from typer.testing import CliRunner
-
-    from cobotplan.cli import app
-
-    result = CliRunner().invoke(app, ["export", str(PAPER), "--ros2", str(tmp_path / "goal.yaml"), "--rate", "-5"])
-    assert result.exit_code == 2
-    assert "Invalid value for '--rate': the rate must be a positive number of Hz, got -5" in result.output
-    assert list(tmp_path.iterdir()) == []
-
-
-def test_export_output_errors(tmp_path):
-    from typer.testing import CliRunner
-
-    from cobotplan.cli import app
-
-    runner = CliRunner()
-    result = runner.invoke(app, ["export", str(PAPER)])
-    assert result.exit_code == 2 and "--urscript: nothing to export" in result.output
-    result = runner.invoke(app, ["export", str(PAPER), "--ros2", str(tmp_path / "g.yaml"),
-                                 "--cart-csv", str(tmp_path / "c.csv")])
-    assert result.exit_code == 2 and "--cart-csv: the cart CSV goes with the URScript program" in result.output
-    (tmp_path / "bag").mkdir()
-    result = runner.invoke(app, ["export", str(PAPER), "--rosbag", str(tmp_path / "bag")])
-    assert result.exit_code == 2 and "exists" in result.output
-    assert [p.name for p in tmp_path.iterdir()] == ["bag"] and not any((tmp_path / "bag").iterdir())
-
-
-def test_export_help_gives_defaults_and_ranges():
-    from typer.testing import CliRunner
-
-    from cobotplan.cli import app
-
-    text = " ".join(CliRunner().invoke(app, ["export", "--help"], terminal_width=200).output.split())
-    for words in ("--servoj-t", "up to 0.2 s", "(default: one period)", "--lookahead", "0.03..0.2",
-                  "default: 0.1", "--gain", "100..2000", "default: 300", "--start-output", "0..7", "'none'",
-                  "--cart-delay", "0..1", "(default: the lookahead time)", "--max-points", ">= 2", "default: 1000",
-                  "--ros2", "--rosbag", "--rail-joint", "default: rail", "--topic"):
-        assert words in text, words
+def test_ros2_cart_joint_names_are_checked(goal):
+    result, _ = goal
+    traj, vel, robot = result.trajectory, result.rate.velocities, result.robot
+    tr = ros2_trajectory(traj, vel, robot, cart_joint_names=("gantry_x", "gantry_y"))
+    assert tr.joint_names[:2] == ("gantry_x", "gantry_y")
+    count = "the trajectory has 2 cart columns: give one cart joint name per column, "
+    for bad, message in ((("rail",), count + "got 1 (rail)"), (("a", "b", "c"), count + "got 3 (a, b, c)"),
+                         (("rail", "rail"), "joint names must differ: rail, rail, " + ", ".join(ARM))):
+        with pytest.raises(ValueError) as info:
+            ros2_trajectory(traj, vel, robot, cart_joint_names=bad)
+        assert str(info.value) == message

@@ -4,7 +4,11 @@ with recording stand-ins for servoj and the I/O functions. Its servoj targets, a
 cubic Hermite re-computed with scipy, are held against the dense rows by pinocchio's forward
 kinematics at every row (flange 0.1 mm, joints 1e-3 rad).
 
-The paper program at 125 Hz (CB3 period 0.008 s): 25,001 rows.
+The paper program at 125 Hz (CB3 period 0.008 s): 25,001 rows. With two cart axes
+(tests/data/two_axes/planar_xy.yaml) the knots read from the script, interpolated by the module's ``hermite`` (and
+the script's own servoj calls), with the cart CSV's two columns, give configurations whose flange, by pinocchio's
+forward kinematics of the whole chain (``robot.model7``: the two prismatic axes, then the arm), is within 0.1 mm of
+the rows' flange, every arm joint within 1e-3 rad, the cart exact.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import pinocchio as pin
 import pytest
 from conftest import at_rate
 from scipy.interpolate import CubicHermiteSpline
+from two_axes import planned, world_flange
 
 from cobotplan.outputs.csv import csv_text
 from cobotplan.outputs.decimate import Bound, BoundNotMet
@@ -28,6 +33,7 @@ from cobotplan.outputs.urscript import (
     HELPER,
     KNOTS_PER_LIST,
     cart_csv_text,
+    hermite,
     script_identifier,
     urscript_export,
 )
@@ -601,3 +607,63 @@ def test_cart_csv_delay_shifts_every_timestamp(paper):
     for bad in (-0.01, 1.5):
         with pytest.raises(ValueError, match="cart delay"):
             cart_csv_text(traj, bad)
+
+
+# -- two cart axes (tests/data/two_axes/planar_xy.yaml) ---------------------------------------------------------
+
+
+def test_the_program_moves_both_axes():
+    """The cases below mean something only if the carriage really moves in x and in y."""
+    result = planned(125.0)
+    traj = result.trajectory
+    assert traj.cart_names == ("cart_x", "cart_y") and traj.joints.shape == (2001, 8)
+    assert result.robot.axes == 2
+    assert np.ptp(traj.joints[:, 0]) > 0.5 and np.ptp(traj.joints[:, 1]) > 0.2
+    # the whole chain's FK is the robot's own world FK (both axes translate the carriage)
+    np.testing.assert_allclose(world_flange(result.robot, traj.joints[::50]),
+                               result.robot.flange_positions_world(traj.joints[::50]), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("rate", [125.0, 500.0])
+def test_urscript_knots_and_cart_csv_rebuild_the_rows(rate):
+    result = planned(rate)
+    traj, vel, robot = result.trajectory, result.rate.velocities, result.robot
+    period = 1.0 / rate
+    export = urscript_export(traj, vel, robot, period, "planar_xy")
+    delay = 0.1
+    header, cart_rows = read_csv(cart_csv_text(traj, delay))
+    assert header == ["t", "cart_x", "cart_y"]
+    n = len(traj.times)
+    assert cart_rows.shape == (n, 3)
+    np.testing.assert_allclose(cart_rows[:, 0] - delay, traj.times, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(cart_rows[:, 1:], traj.joints[:, :2])  # every row, exactly
+
+    # the knots as written in the script, through the module's interpolation contract
+    u, q, v = knots_of(export.text)
+    assert u[0] == 0 and u[-1] == n - 1 and np.all(np.diff(u) > 0)
+    rows = np.arange(n, dtype=float)
+    i = np.clip(np.searchsorted(u, rows, side="left") - 1, 0, len(u) - 2)
+    arm = hermite(u[i, None], u[i + 1, None], q[i], q[i + 1], v[i], v[i + 1], rows[:, None], period)
+    rebuilt = np.column_stack([cart_rows[:, 1:], arm])
+    joint_err = np.abs(arm - traj.joints[:, 2:]).max()
+    flange_err = np.linalg.norm(world_flange(robot, rebuilt) - world_flange(robot, traj.joints), axis=1).max()
+    assert joint_err <= JOINT_BOUND and flange_err <= FLANGE_BOUND, (joint_err, flange_err)
+    assert flange_err > 0.5 * FLANGE_BOUND  # few knots: the bound is used
+    # the script's own loop sends those targets: servoj call j is the row j
+    targets, _ = servoj_targets(run_script(export.text))
+    assert len(targets) == n - 1 == export.servoj_calls
+    np.testing.assert_allclose(targets, arm[1:], rtol=0, atol=1e-12)
+    # the check needs the y column: with y held at its first value the flange is far off
+    held = rebuilt.copy()
+    held[:, 1] = rebuilt[0, 1]
+    assert np.linalg.norm(world_flange(robot, held) - world_flange(robot, traj.joints), axis=1).max() > 0.1
+    print(f"two axes at {rate:g} Hz: {len(u)} knots, {len(export.text.encode())} bytes, flange "
+          f"{flange_err * 1000:.4f} mm (world, both axes), joints {joint_err:.2e} rad")
+
+
+def test_cart_csv_is_the_trajectory_csv_columns():
+    traj = planned(125.0).trajectory
+    cart = list(csv.reader(io.StringIO(cart_csv_text(traj))))
+    full = list(csv.reader(io.StringIO(csv_text(traj))))
+    assert full[0][:3] == cart[0] == ["t", "cart_x", "cart_y"]
+    assert [r[:3] for r in full[1:]] == cart[1:]  # the same text, row by row

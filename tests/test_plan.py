@@ -1,4 +1,6 @@
-"""Rows at a controller rate (``plan_program(..., rate_hz=)``, ``plan --rate``) and the extended CSV.
+"""The plan (cobotplan.plan): rows at a controller rate (``plan_program(..., rate_hz=)``, ``plan --rate``), the
+joining of segments at their waypoint rows, and the progress a plan reports (the cart law, then per segment its
+inverse kinematics and its measurement, and again at a rate, so that a long single segment moves the bar too).
 
 The cart law and the motion law are defined at every t, so the rows at a rate are the
 plan on another grid. They are checked independently, in the manner of :mod:`props`: forward
@@ -22,7 +24,7 @@ from props import PATH_TOLERANCE, WAYPOINT_TOLERANCE, _joint1_origin, expected_p
 from scipy.spatial.transform import Rotation, Slerp
 
 from cobotplan.outputs.csv import csv_text
-from cobotplan.plan import plan_program
+from cobotplan.plan import join_segments, plan_program
 from cobotplan.program import load_program
 
 PROGRAMS = Path(__file__).resolve().parent.parent / "programs"
@@ -276,7 +278,7 @@ def test_cart_law_stays_close_to_the_plan(resampled, plans):
         assert m.min_clearance >= seg.measurement.min_clearance_between - bound - 1e-9
 
 
-# -- velocities and the extended CSV -------------------------------------------------------
+# -- velocities at the rate --------------------------------------------------------------------
 
 
 def test_exact_velocities_match_the_rows(resampled):
@@ -301,37 +303,58 @@ def test_exact_velocities_match_the_rows(resampled):
             assert abs(r.rate.velocities[k, 0] - r.rate.velocities[k - 1, 0]) < 1e-3
 
 
-def test_csv_default_is_the_format(plans):
-    traj = plans(MULTI).trajectory
-    lines = [",".join(traj.header)]
-    for t, q in zip(traj.times.tolist(), traj.joints.tolist()):
-        lines.append(",".join(map(repr, [t, *q])))
-    assert csv_text(traj) == "\n".join(lines) + "\n"
-    assert csv_text(traj, velocities=False, units="si") == csv_text(traj)
+# -- joining segments ------------------------------------------------------------------------
 
 
-def test_csv_velocities_and_degrees(resampled):
-    r = resampled(MULTI, 500.0, velocities=True)
-    traj = r.trajectory
-    names = list(traj.joint_names)
-    header, si = parse_csv(csv_text(traj, velocities=True))
-    assert header == ["t", "cart", *names, "cart_vel", *(f"{n}_vel" for n in names)]
-    np.testing.assert_allclose(si[:, 8:], np.gradient(traj.joints, traj.times, axis=0), rtol=0, atol=1e-12)
-    assert np.all(r.rate.velocities[0] == 0.0)  # rest at P1 (quintic): exactly, and nearly on the rows
-    assert np.abs(si[0, 8:]).max() < 1e-3
-    header, exact = parse_csv(csv_text(traj, velocities=r.rate.velocities))
-    np.testing.assert_array_equal(exact[:, 8:], r.rate.velocities + 0.0)
-    text = csv_text(traj, velocities=r.rate.velocities, units="deg")
-    assert "-0.0," not in text
-    header, deg = parse_csv(text)
-    assert header == ["t", "cart_mm", *(f"{n}_deg" for n in names),
-                      "cart_mm_vel", *(f"{n}_deg_vel" for n in names)]
-    np.testing.assert_array_equal(deg[:, 0], traj.times)
-    np.testing.assert_allclose(deg[:, 1], traj.joints[:, 0] * 1000, rtol=1e-15)
-    np.testing.assert_allclose(deg[:, 2:8], np.degrees(traj.joints[:, 1:]), rtol=1e-15, atol=1e-12)
-    np.testing.assert_allclose(deg[:, 8], r.rate.velocities[:, 0] * 1000, rtol=1e-15, atol=1e-15)
-    np.testing.assert_allclose(deg[:, 9:], np.degrees(r.rate.velocities[:, 1:]), rtol=1e-15, atol=1e-12)
-    with pytest.raises(ValueError, match="units"):
-        csv_text(traj, units="rad")
-    with pytest.raises(ValueError, match="shape"):
-        csv_text(traj, velocities=r.rate.velocities[:-1])
+UR_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+             "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
+
+
+def test_join_segments_shares_each_waypoint_row_once():
+    seg1_t = np.linspace(0.0, 2.0, 5)
+    seg2_t = np.linspace(2.0, 5.0, 4)
+    seg3_t = np.linspace(5.0, 5.5, 2)
+    rng = np.random.default_rng(3)
+    rows = []
+    last = rng.normal(size=7)
+    for t in (seg1_t, seg2_t, seg3_t):
+        q = rng.normal(size=(len(t), 7))
+        q[0] = last  # segments meet at the waypoint's configuration
+        last = q[-1]
+        rows.append((t, q))
+    traj = join_segments(rows, UR_JOINTS)
+    assert len(traj.times) == 5 + 4 + 2 - 2
+    assert np.all(np.diff(traj.times) > 0)  # no time twice
+    assert traj.waypoint_rows == (0, 4, 7, 8)
+    assert [traj.times[k] for k in traj.waypoint_rows] == [0.0, 2.0, 5.0, 5.5]
+    for (t, q), a, b in zip(rows, traj.waypoint_rows[:-1], traj.waypoint_rows[1:]):
+        assert np.array_equal(traj.joints[a:b + 1], q)
+        assert np.array_equal(traj.times[a:b + 1], t)
+
+
+# -- progress: the cart law, then per segment its inverse kinematics and its measurement ------------------------
+
+
+def record(path: Path, **options) -> list[tuple[int, int, str]]:
+    calls: list[tuple[int, int, str]] = []
+    plan = plan_program(load_program(path), progress=lambda done, total, label: calls.append((done, total, label)),
+                        **options)
+    assert plan.ok
+    return calls
+
+
+def test_a_single_segment_reports_each_stage():
+    calls = record(PROGRAMS / "paper_ur10_line.yaml")
+    assert [c[2] for c in calls] == ["segment 1: inverse kinematics", "segment 1: measuring", "planned"]
+    assert [c[0] for c in calls] == [1, 2, 3] and {c[1] for c in calls} == {3}
+
+
+def test_segments_and_a_rate_count_to_the_total():
+    path = PROGRAMS / "ur10_multi_segment.yaml"
+    segments = len(load_program(path).waypoints) - 1
+    calls = record(path, rate_hz=125.0)
+    total = 1 + 4 * segments
+    assert calls[-1] == (total, total, "planned") and {c[1] for c in calls} == {total}
+    done = [c[0] for c in calls]
+    assert done == sorted(done) and len(done) == total  # no retry on this program: one pass, every step once
+    assert sum("Hz" in c[2] for c in calls) == 2 * segments - 1

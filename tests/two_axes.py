@@ -1,9 +1,18 @@
-"""Two-cart-axis programs (``cart.axes: [x, y]``) shared by the tests: a small demo program, and the one-axis
-programs' twins with a y axis."""
+"""Two-cart-axis programs (``cart.axes: [x, y]``) shared by the tests: a small demo program, the one-axis
+programs' twins with a y axis, and tests/data/two_axes/planar_xy.yaml (the carriage moves in x, 0.5 -> 1.1 m, and
+in y, 0.1 -> -0.15 -> 0.05 m, over two line segments, 16 s) planned at a rate, with the forward kinematics of its
+rows."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
 import yaml
+
+from cobotplan.plan import plan_program
+from cobotplan.program import load_program
 
 #: The tight y travel of the metamorphic twin [m].
 Y_TIGHT = (-1e-3, 1e-3)
@@ -44,3 +53,45 @@ def two_axis_twin(source, path, y_limits=Y_TIGHT, **planner):
         data["planner"]["step"] = planner["step"]
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
+
+
+# -- tests/data/two_axes/planar_xy.yaml: the carriage moves in x and in y -----------------------------------------
+
+
+PLANAR_XY = Path(__file__).resolve().parent / "data" / "two_axes" / "planar_xy.yaml"
+
+
+_PLANS: dict[float, object] = {}
+
+
+def planned(rate: float):
+    """The program planned at ``rate`` [Hz] with exact velocities (cached per rate)."""
+    if rate not in _PLANS:
+        result = plan_program(load_program(PLANAR_XY), rate_hz=rate, velocities=True)
+        assert result.ok, result.findings
+        _PLANS[rate] = result
+    return _PLANS[rate]
+
+
+def world_flange(robot, rows: np.ndarray) -> np.ndarray:
+    """Flange origins in the world (N, 3) [m] by pinocchio's FK of the whole chain ``robot.model7``."""
+    model = robot.model7
+    data = model.createData()
+    assert model.nq == 8 and [model.names[i] for i in (1, 2)] == ["cart_x", "cart_y"]
+    fid = model.getFrameId(robot.flange)
+    out = np.empty((len(rows), 3))
+    for k, q in enumerate(np.asarray(rows, dtype=float)):
+        pin.framesForwardKinematics(model, data, q)
+        out[k] = data.oMf[fid].translation
+    return out
+
+
+def carriage_flange(robot, arm: np.ndarray) -> np.ndarray:
+    """Flange origins (N, 3) [m] in the arm's base frame by pinocchio's FK of the arm alone."""
+    model, data = robot.model, robot.model.createData()
+    fid = model.getFrameId(robot.flange)
+    out = np.empty((len(arm), 3))
+    for k, q in enumerate(np.asarray(arm, dtype=float)):
+        pin.framesForwardKinematics(model, data, q)
+        out[k] = data.oMf[fid].translation
+    return out
