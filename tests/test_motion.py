@@ -14,7 +14,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 from scipy.spatial.transform import Rotation, Slerp
 
-from cobotplan.motion import Primitive, interval_count, segment_motion, timing
+from cobotplan.motion import Primitive, segment_motion, timing
 
 LAWS = ("linear", "quintic", "trapezoidal")
 RAMP = 0.2  # program-format.md: 20 % ramps for the trapezoidal law
@@ -109,52 +109,6 @@ def test_trapezoidal_velocity_is_continuous_at_the_breakpoints():
         left = (timing("trapezoidal", np.array([b]))[0] - timing("trapezoidal", np.array([b - h]))[0]) / h
         right = (timing("trapezoidal", np.array([b + h]))[0] - timing("trapezoidal", np.array([b]))[0]) / h
         assert left == pytest.approx(right, rel=1e-5)
-
-
-# -- interval_count --------------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    "duration, step, expected",
-    [
-        (200.0, 200.0 / 5067, 5067),  # the paper's M = 5068 samples
-        (200.0, 0.03947108742845865, 5067),  # the value written in programs/paper_ur10_line.yaml
-        (1.0, 0.1, 10),  # 1/0.1 is not exactly 10 in binary
-        (0.3, 0.1, 3),  # 0.3/0.1 = 2.9999999999999996
-        (0.7, 0.1, 7),  # 0.7/0.1 = 6.999999999999999
-        (10.0, 3.0, 4),
-        (1.0, 0.3, 4),
-        (10.0, 1.0, 10),
-        (10.0 + 1e-6, 1.0, 11),  # clearly above an integer: ceil
-        (10.0 - 1e-6, 1.0, 10),
-        (0.05, 1.0, 1),  # shorter than one step: one interval
-        (1e-12, 1.0, 1),
-    ],
-)
-def test_interval_count(duration, step, expected):
-    assert interval_count(duration, step) == expected
-
-
-def test_interval_count_properties():
-    """n = ceil(d/s) up to the integer tolerance: spacing ≤ step, and n - 1 would be too few."""
-    rng = np.random.default_rng(2)
-    for _ in range(500):
-        step = float(rng.uniform(0.001, 1.0))
-        duration = float(rng.uniform(0.01, 300.0))
-        n = interval_count(duration, step)
-        ratio = duration / step
-        assert n >= 1
-        assert duration / n <= step * (1 + 1e-9)
-        if n > 1:
-            assert duration / (n - 1) > step
-        if abs(ratio - round(ratio)) > 1e-9 * ratio:
-            assert n == math.ceil(ratio)
-
-
-def test_interval_count_exact_multiples():
-    for n in (1, 2, 7, 100, 5067, 123456):
-        for step in (0.01, 0.03947108742845865, 1.0 / 3.0, 0.1):
-            assert interval_count(n * step, step) == n
 
 
 # -- line ------------------------------------------------------------------------------

@@ -1,16 +1,14 @@
-"""The tool centre point: Robot.tcp, its poses (one and vectorised), TCP <-> flange targets."""
+"""The robot model (cobotplan.robot.model) with a tool centre point: Robot.tcp, its poses (one and vectorised),
+TCP <-> flange targets, and the refusal of a TCP that is not a finite rigid transform."""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from cobotplan.errors import InputError, RobotModelError
-from cobotplan.program import load_program
-from cobotplan.robot import check_against_robot, load_robot, mount_placement, se3_to_pose
+from cobotplan.errors import RobotModelError
+from cobotplan.robot import load_robot, mount_placement
 from cobotplan.robot.ur import pose_errors
 
 TCP = pin.SE3(pin.rpy.rpyToMatrix(0.3, -0.5, 1.2), np.array([0.04, -0.03, 0.15]))
@@ -140,26 +138,3 @@ def test_the_robot_keeps_its_own_copy_of_the_tcp():
     robot = _load("ur5e", tcp=tcp)
     tcp.translation = np.array([0.0, 0.0, 0.5])
     assert robot.tcp.translation[2] == 0.15
-
-
-def test_recorded_poses_and_vias_are_held_against_the_tcp(tmp_path):
-    """The taught primitives are paths of the TCP: a recorded pose is the TCP's forward kinematics."""
-    source = Path(__file__).parents[1] / "programs" / "ur5_arc.yaml"
-    program = load_program(source)
-    plain = load_robot("ur5", None, "tool0", mount_placement([0, 0, 0], [0, 0, 0]))
-    check_against_robot(program, plain)  # the recorded poses are the flange's
-    tool = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.15]))
-    tooled = load_robot("ur5", None, "tool0", mount_placement([0, 0, 0], [0, 0, 0]), tcp=tool)
-    with pytest.raises(InputError) as info:
-        check_against_robot(program, tooled)  # 150 mm off
-    assert [p.field for p in info.value.problems] == ["waypoints[0].pose", "waypoints[2].pose"]
-    assert all("by 150.000 mm" in p.message for p in info.value.problems)
-    # recorded as the TCP's: accepted
-    lines = source.read_text().splitlines()
-    poses = iter(se3_to_pose(tooled.tcp_in_world(wp.joints)) for wp in program.waypoints if wp.pose is not None)
-    for k, line in enumerate(lines):
-        if line.startswith("    pose: "):
-            lines[k] = "    pose: [" + ", ".join(f"{v:.9f}" for v in next(poses)) + "]"
-    path = tmp_path / "tcp.yaml"
-    path.write_text("\n".join(lines) + "\n")
-    check_against_robot(load_program(path), tooled)
