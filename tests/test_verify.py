@@ -1,11 +1,15 @@
-"""verify: the arm measured at the rows from the rows alone, and between dense rows only where it can matter."""
+"""The measurement of rows (cobotplan.verify): the arm measured at the rows from the rows alone, between dense rows
+only where it can matter, and rows that leave the taught configuration are a reach failure (the linear law on
+ur3_inner_reach, through ``plan``, against pinocchio's wrist centre)."""
 
 from pathlib import Path
 
 import numpy as np
 import yaml
+from typer.testing import CliRunner
 
 from cobotplan import verify
+from cobotplan.cli import app
 from cobotplan.plan import plan_program
 from cobotplan.program import load_program
 
@@ -59,3 +63,43 @@ def test_between_dense_rows_only_the_intervals_near_a_band_are_sampled(tmp_path)
     assert np.all(full[far, 0] > sines[0] + verify.ARM_NEAR_PAD / 2)
     assert np.all(np.abs(pruned[far] - full[far]) <= np.abs(np.diff(values, axis=0))[far] + 1e-12)
     assert pruned[:, 0].min() == full[:, 0].min()
+
+
+# -- rows that leave the taught configuration, through plan ----------------------------------------------------
+
+
+runner = CliRunner()
+
+
+def test_rows_that_leave_the_taught_configuration_are_a_reach_failure():
+    """The linear cart law on ur3_inner_reach drives the wrist centre into joint 1's reach hole: the
+    refusal says when, at the rows, and pinocchio's wrist centre with the cart on that law agrees."""
+    path = PROGRAMS / "ur3_inner_reach.yaml"
+    result = runner.invoke(app, ["plan", str(path), "--method", "linear"])
+    line = next(x for x in result.output.splitlines() if "taught configuration" in x)
+    assert result.exit_code == 1 and "the rows change configuration there" in line
+    t0, t1 = (float(v) for v in line.split("from t = ")[1].split(" s")[0].split(" to "))
+    data = yaml.safe_load(path.read_text())
+    assert data["waypoints"][1]["joints"][0] == data["waypoints"][0]["joints"][0]  # the linear law holds the cart
+    assert 0.0 < t0 < t1 < data["waypoints"][1]["duration"]
+    # the wrist centre W = P - d6 z6 of the flange on its motion law (d6: pinocchio's wrist_3_link to
+    # tool0), the cart held: inside d4 from t0 to t1, outside just before and after
+    import pinocchio as pin
+
+    from cobotplan.plan import prepare
+    from cobotplan.program import load_program
+
+    robot, motions = prepare(load_program(path))
+    model, pdata = robot.model, robot.model.createData()
+    pin.forwardKinematics(model, pdata, np.zeros(6))
+    pin.updateFramePlacements(model, pdata)
+    wrist, tool = pdata.oMf[model.getFrameId("wrist_3_link")], pdata.oMf[model.getFrameId(robot.flange)]
+    d6 = float(np.linalg.norm(wrist.actInv(tool.translation)))
+    step = motions[0].dt
+    times = np.array([t0 - step, t0, 0.5 * (t0 + t1), t1, t1 + step])
+    positions, rotations = motions[0].pose_at(times)
+    w = positions - d6 * rotations[:, :, 2]
+    axis = robot.base_in_world([data["waypoints"][0]["joints"][0]]).translation  # joint 1's axis: the base's z
+    d4 = abs(float(wrist.translation[1]))
+    inside = np.hypot(w[:, 0] - axis[0], w[:, 1] - axis[1]) < d4
+    assert list(inside) == [False, True, True, True, False]
