@@ -1,4 +1,6 @@
-"""`cobotplan poses` and `cobotplan ik`: the taught waypoints as the pendant shows them, joints for a pose.
+"""The taught waypoints as the pendant shows them and joints for a pose (cobotplan.teach, through `cobotplan poses`
+and `cobotplan ik`). Their text is in test_outputs_teach.py, the commands' options and usage errors in
+test_cli_ik.py.
 
 The references are written here from published data and first principles, not from
 cobotplan's model: UR's DH table and a standard-DH chain (tests/published_ur.py), the
@@ -22,7 +24,7 @@ from typer.testing import CliRunner
 
 from cobotplan.cli import app
 from cobotplan.program import load_program
-from cobotplan.robot import Robot, load_robot, mount_placement, robot_for
+from cobotplan.robot import Robot, load_robot, mount_placement
 from cobotplan.teach import configuration
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -287,19 +289,6 @@ def test_poses_of_a_two_axis_cart_measure_from_the_moved_axis(tmp_path):
         assert np.abs(np.array(got["tcp_world"][:3]) - (flange @ placement(*TCPS[0]))[:3, 3]).max() < 1e-9
 
 
-def test_poses_table_goes_to_stderr_in_the_programs_units():
-    result = invoke(["poses", UR10E])
-    assert result.exit_code == 0 and result.stdout == ""
-    err = result.stderr
-    assert "ur10e-tool-mm-deg: ur10e, TCP [0, 0, 150] mm, rpy [0, 0, 0] deg" in err
-    assert "world mm, deg" in err and "pendant mm, rad" in err and "clearance mm" in err
-    doc = poses_json(UR10E)
-    a = doc["waypoints"][0]
-    assert f"{a['tcp_world'][0] * 1e3:.3f}" in err and f"{math.degrees(a['tcp_world'][3]):.4f}" in err
-    assert f"{a['tcp_base_pendant'][0]:.2f}" in err and f"{a['clearance'] * 1e3:.3f}" in err
-    assert "left/up/noflip" in err
-
-
 def test_poses_marks_joints_outside_the_limits(tmp_path):
     text = UR10E.read_text().replace("[500, -70.76,", "[500, -370.76,")
     result = invoke(["poses", write(tmp_path, text)])
@@ -309,14 +298,6 @@ def test_poses_marks_joints_outside_the_limits(tmp_path):
             in " ".join(result.stderr.split()))
     doc = poses_json(tmp_path / "prog.yaml")
     assert [w["within_limits"] for w in doc["waypoints"]] == [False, True]
-
-
-def test_poses_of_an_invalid_program_is_a_located_error(tmp_path):
-    text = UR10E.read_text().replace("model: ur10e", "model: ur10f")
-    result = invoke(["poses", write(tmp_path, text)])
-    assert result.exit_code == 2 and result.stdout == ""
-    assert result.stderr.startswith(f"error: {tmp_path / 'prog.yaml'}:7:10: robot.model: unknown model 'ur10f'; "
-                                    "did you mean 'ur10")
 
 
 # -- world and pendant, both ways --------------------------------------------------------------
@@ -456,78 +437,6 @@ def test_ik_in_mm_and_degrees_is_the_si_program_scaled(tmp_path):
     assert with_model.exit_code == 0 and yaml.safe_load(with_model.stdout) == yaml.safe_load(a.stdout)
 
 
-@pytest.mark.parametrize("first", [True, False], ids=["as_the_start", "appended"])
-def test_the_pasted_waypoint_line_loads_and_puts_the_tcp_at_the_pose(tmp_path, first):
-    world = [1000, 235, 1367, 159.774, -2.0318, -26.1109]
-    result = invoke(["ik", "--program", UR10E, "--cart", "1100", "--world", csv_of(world), "--near", "B"])
-    assert result.exit_code == 0
-    line = result.stdout.strip()
-    assert line.startswith("- {name: P1, joints: [1100, ") and line.endswith("]}") and "\n" not in line
-    text = UR10E.read_text()
-    if first:  # replace waypoint A by the pasted line
-        start = text.index("  - name: A")
-        text = text[:start] + "  " + line + "\n" + text[text.index("  - name: B"):]
-        index = 0
-    else:
-        text = text + "  " + line[:-1] + ", move: line, duration: 10}\n"
-        index = 2
-    prog = load_program(write(tmp_path, text))
-    assert prog.waypoints[index].name == "P1"
-    robot = robot_for(prog)
-    tcp = robot.tcp_in_world(prog.waypoints[index].joints)
-    target = pin.SE3(euler_matrix(*np.radians(world[3:])), np.array(world[:3]) / 1000)
-    assert np.linalg.norm(tcp.translation - target.translation) < 1e-6
-    assert np.linalg.norm(pin.log3(tcp.rotation.T @ target.rotation)) < 1e-6
-    check = invoke(["check", tmp_path / "prog.yaml"])
-    assert check.exit_code in (0, 1) and "error" not in check.stderr  # a valid program
-
-
-def test_the_waypoint_name_is_free_and_quoted_when_it_must_be(tmp_path):
-    res = invoke(["ik", "--program", UR10E, "--cart", "500", "--near", "A", "--pendant",
-                  "-221.05,124.48,1567.08,-0.1519,0.6326,-2.7638"])
-    assert res.stdout.startswith("- {name: P1, joints: [500, -70.7589")
-    renamed = UR10E.read_text().replace("name: A", "name: P1")
-    res = invoke(["ik", "--program", write(tmp_path, renamed), "--cart", "500", "--near", "P1", "--pendant",
-                  "-221.05,124.48,1567.08,-0.1519,0.6326,-2.7638"])
-    assert res.stdout.startswith("- {name: P2, ")
-    for name in ("pick 1", "true", "7", "a:b"):
-        res = invoke(["ik", "--model", "ur10e", "--cart", "0", "--world", "0.8,0.2,0.5,0,3.14,0", "--name", name])
-        assert res.exit_code == 0 and yaml.safe_load(res.stdout)[0]["name"] == name
-
-
-def test_number_lists_take_commas_spaces_and_brackets():
-    lines = {invoke(["ik", "-q", "--model", "ur10e", "--cart", "0", "--world", text]).stdout
-             for text in ("0.8,0.2,0.5,0,3.14,0", "0.8 0.2 0.5 0 3.14 0", "[0.8, 0.2, 0.5, 0, 3.14, 0]")}
-    assert len(lines) == 1 and next(iter(lines)).startswith("- {name: P1, joints: [0, ")
-
-
-def test_near_takes_a_name_six_joints_or_a_waypoints_joints_list():
-    a = load_program(UR10E).waypoints[0].joints
-    written = [a[0] * 1000, *np.degrees(a[1:])]
-    lines = {invoke(["ik", "-q", *PROG, "--cart", "500", "--pendant", PENDANT_A, "--near", near]).stdout
-             for near in ("A", csv_of(written[1:]), csv_of(written), "[" + ", ".join(map(str, written)) + "]")}
-    assert lines == {"- {name: P1, joints: [500, -70.758924, -98.95996, 40.110355, -57.300558, 91.390747, "
-                     "-1.780381]}\n"}
-
-
-def test_ik_quiet_prints_only_the_waypoint():
-    res = invoke(["ik", "-q", "--program", UR10E, "--cart", "500", "--near", "A", "--pendant",
-                  "-221.05,124.48,1567.08,-0.1519,0.6326,-2.7638"])
-    assert res.exit_code == 0 and res.stderr == "" and res.stdout.count("\n") == 1
-
-
-def test_ik_table_and_notes_go_to_stderr():
-    res = invoke(["ik", "--program", UR10E, "--cart", "500", "--near", "A", "--pendant",
-                  "-221.05,124.48,1567.08,-0.1519,0.6326,-2.7638"])
-    err = " ".join(res.stderr.split())
-    assert "ur10e, TCP [0, 0, 150] mm, rpy [0, 0, 0] deg, cart at 500 mm: closed-form IK, 4 of 8 branches reach" in err
-    assert ("TCP as the pendant shows it: x, y, z [-221.05, 124.48, 1567.08] mm; rx, ry, rz [-0.1519, 0.6326, "
-            "-2.7638] rad") in err
-    assert "(singularity.radius 200 mm + margin 10 mm)" in err
-    assert "branch 4 (left/up/noflip), the nearest to --near, as a waypoint on stdout:" in err
-    assert err.count("does not reach the pose") == 4
-
-
 def test_a_flange_inside_the_singular_cylinder_is_warned():
     res = invoke(["ik", "--program", UR10E, "--cart", "650", "--world", "712,55,1567,90,-2,-26"])
     assert res.exit_code == 0
@@ -562,84 +471,3 @@ def test_clik_for_a_flange_without_the_closed_form(tmp_path):
     assert missing.stderr.strip() == ("error: --near: the closed-form IK does not fit ur10 with flange ee_link, and "
                                       "CLIK needs joints to start from (give --near with six joints in rad near the "
                                       "pose)")
-
-
-# -- bad input ---------------------------------------------------------------------------------
-
-PENDANT_A = "-221.05,124.48,1567.08,-0.1519,0.6326,-2.7638"
-PROG = ["--program", str(UR10E)]
-
-
-@pytest.mark.parametrize("args, message", [
-    ([*PROG, "--cart", "500", "--world", "1,2,3"],
-     "--world: has 3 values, needs 6 (give x,y,z,phi,theta,psi in mm and deg)"),
-    ([*PROG, "--cart", "500", "--world", "a,2,3,4,5,6"],
-     "--world: 'a' is not a number (give x,y,z,phi,theta,psi in mm and deg)"),
-    ([*PROG, "--cart", "500", "--pendant", "1,2,3,4,5,inf"],
-     "--pendant: 'inf' is not a finite number (give x,y,z in mm and rx,ry,rz in rad, as the pendant shows them)"),
-    ([*PROG, "--cart", "500", "--world", "1e300 0 0 0 0 0"],
-     "--world: '1e300' is out of the supported range [-1e+06, 1e+06] (give x,y,z,phi,theta,psi in mm and deg)"),
-    ([*PROG, "--cart", "500", "--world", ""], "--world: '' is not a number (give x,y,z,phi,theta,psi in mm and deg)"),
-    ([*PROG, "--cart", "nan", "--pendant", PENDANT_A],
-     "--cart: 'nan' is not a finite number (give the cart position in mm)"),
-    ([*PROG, "--cart", "5000", "--pendant", PENDANT_A],
-     "--cart: 5000 mm is outside cart.limits [0, 1500] mm (give a cart position inside the travel)"),
-    ([*PROG, "--cart", "500,0", "--pendant", PENDANT_A],
-     "--cart: has 2 values, needs 1 (give the cart position in mm)"),
-    ([*PROG, "--pendant", PENDANT_A], "--cart: no cart position given (give --cart X in mm)"),
-    ([*PROG, "--cart", "500"],
-     "--world: no pose given (give --world x,y,z,phi,theta,psi or --pendant x,y,z,rx,ry,rz)"),
-    ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--world", "1,2,3,4,5,6"],
-     "--pendant: give --world or --pendant, not both (give --world x,y,z,phi,theta,psi or --pendant x,y,z,rx,ry,rz)"),
-    ([*PROG, "--cart", "500", "--world", "5000,0,0,0,0,0"],
-     "--world: no IK branch of ur10e reaches the pose: its wrist centre would be 4522.17 mm from the shoulder, "
-     "beyond what the upper arm (612.7 mm) and the forearm (571.55 mm) span (check the pose, its units and the "
-     "cart position)"),
-    ([*PROG, "--cart", "500", "--world", "500,0,1000,0,0,0"],
-     "--world: no IK branch of ur10e reaches the pose: its wrist centre would be 0 mm from joint 1's axis, inside "
-     "the shoulder offset (174.15 mm) (check the pose, its units and the cart position)"),
-    ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--branch", "0"],
-     "--branch: branch 0 does not reach the pose (give one of 2, 3, 4, 5)"),
-    ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--branch", "8"],
-     "--branch: there is no branch 8: a UR arm has branches 0..7 (give one of 2, 3, 4, 5)"),
-    ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--near", "C"],
-     "--near: no waypoint 'C' in the program (give a waypoint's name (A, B) or six joints in deg)"),
-    ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--near", "1,2,3"],
-     "--near: has 3 values, needs 6 or 7 (give six arm joints q1,...,q6 in deg, a waypoint's joints list, or a "
-     "waypoint's name)"),
-    ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--units", "mm,deg"],
-     "--units: goes with --model; with --program the program gives the robot and its units (remove --units, or "
-     "edit the program)"),
-    ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--model", "ur10e"],
-     "--model: give --program or --model, not both (give --program PROGRAM to take the robot from a program, or "
-     "--model MODEL)"),
-    (["--cart", "500", "--pendant", PENDANT_A],
-     "--program: no robot given (give --program PROGRAM to take the robot from a program, or --model MODEL)"),
-    (["--model", "ur10e", "--cart", "0", "--world", "0.8,0,0.5,0,3.14,0", "--units", "cm,deg"],
-     "--units: 'cm,deg' is not LENGTH,ANGLE (give m or mm, then rad or deg, e.g. --units mm,deg)"),
-    (["--model", "ur10e", "--cart", "0", "--world", "0.8,0,0.5,0,3.14,0", "--tcp", "0,0,0.1"],
-     "--tcp: has 3 values, needs 6 (give x,y,z,roll,pitch,yaw in m and rad, e.g. --tcp 0,0,0,0,0,0)"),
-    (["--model", "ur10e", "--cart", "0", "--world", "0.8,0,0.5,0,3.14,0", "--mount", "0,0,0,0.5,0,0"],
-     "--mount: joint 1's axis is tilted 28.6 deg from world z; only upright (rpy [0, 0, yaw]) or inverted "
-     "(rpy [pi, 0, yaw]) mounts are supported"),
-    (["--model", "ur10e", "--cart", "0", "--world", "0.8,0,0.5,0,3.14,0", "--flange", "tool9"],
-     "--flange: no frame 'tool9' in the model (frames: universe, base_link, base, shoulder_pan_joint, "
-     "shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint, tool0, ee_link)"),
-])
-def test_bad_ik_input_is_one_clear_usage_error(args, message):
-    result = invoke(["ik", *args])
-    assert result.exit_code == 2 and result.stdout == ""
-    assert " ".join(result.stderr.split()) == f"error: {message}"
-
-
-def test_an_unknown_model_suggests_the_closest():
-    result = invoke(["ik", "--model", "ur10x", "--cart", "0", "--world", "0.8,0,0.5,0,3.14,0"])
-    assert result.exit_code == 2
-    assert result.stderr.startswith("error: --model: unknown model 'ur10x'; did you mean 'ur10'?")
-
-
-def test_an_invalid_program_given_to_ik_is_a_located_error(tmp_path):
-    text = UR10E.read_text().replace("max_velocity: 250", "max_velocity: -250")
-    result = invoke(["ik", "--program", write(tmp_path, text), "--cart", "500", "--pendant", PENDANT_A])
-    assert result.exit_code == 2 and result.stdout == ""
-    assert result.stderr.startswith(f"error: {tmp_path / 'prog.yaml'}:11:17: cart.max_velocity:")
