@@ -621,8 +621,8 @@ def test_case_ids_are_unique():
 
 @pytest.mark.parametrize("base", [BASE, FULL, XY_PROGRAM, MM_DEG_PROGRAM], ids=["base", "full", "xy", "mm-deg"])
 def test_the_bases_load(tmp_path, base):
-    """Every case is a small edit of one of these valid programs."""
-    read(write(tmp_path, base))
+    """Every case is a small edit of one of these valid programs, which load without a warning."""
+    assert read(write(tmp_path, base)).warnings == ()
 
 
 @pytest.mark.parametrize("base", [BASE, FULL], ids=["base", "full"])

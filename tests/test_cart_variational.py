@@ -163,7 +163,11 @@ def test_density_is_the_robots_clearance(short_twin):
     assert density.radius == pytest.approx(problem.clearance + variational.DENSITY_PAD, abs=1e-15)
     np.testing.assert_allclose(h, np.maximum(0.0, 1.0 - d / density.radius), atol=1e-12)
     assert (h > 0).sum() > 100  # the linear law runs through the disk on this segment
-    assert np.isfinite(world).all()
+    # d is the planar distance of the motion law's flange from joint 1's axis moved by the carriage, and at the
+    # start that flange is the robot's forward kinematics of the taught joints
+    np.testing.assert_allclose(d, np.hypot(*(motion.positions[:, :2] - problem.robot.axis_xy - cart).T),
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(world[0], motion.positions[0], rtol=0, atol=1e-9)
 
 
 def test_planar_functional_gradient_matches_finite_differences(short_twin):
@@ -186,7 +190,11 @@ def test_planar_functional_gradient_matches_finite_differences(short_twin):
             fd = (variational.planar_functional(plus, density, problem.alpha, motion.dt)[0]
                   - variational.planar_functional(minus, density, problem.alpha, motion.dt)[0]) / (2 * step)
             assert grad[i, a] == pytest.approx(fd, rel=1e-6, abs=1e-10), (i, a)
-    assert value > 0.0
+    # the value is the two-axis eq. (10), time scaled: Riemann sums of the cone density and of alpha |c'|^2
+    cone = np.maximum(0.0, 1.0 - dist / density.radius)
+    speed = np.diff(cart, axis=0) / motion.dt
+    assert value == pytest.approx(motion.dt * cone.sum() + problem.alpha * motion.dt * np.sum(speed**2), rel=1e-12)
+    assert cone.sum() > 0  # the density term took part
 
 
 @pytest.mark.parametrize("guess", ["linear", "admissible", "rail"])

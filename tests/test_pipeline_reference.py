@@ -15,7 +15,7 @@ comparison is expected to fail: flip :data:`WHOLE_PROGRAM_LAW_MERGED` to make it
 
 The agreement table (per kind: programs, reference feasible, cobotplan feasible, agreements)::
 
-    python tests/test_reference_compare.py            # COBOTPLAN_REFERENCE_PER_KIND programs per kind
+    python tests/test_pipeline_reference.py            # COBOTPLAN_REFERENCE_PER_KIND programs per kind
 """
 
 from __future__ import annotations

@@ -78,16 +78,33 @@ def test_matching_pose_is_accepted(tmp_path, ur10):
     text = edit("    move: line", f"    pose: {floats(fk_pose(ur10, P2))}\n    move: line")
     text = edit("    joints: [0.50", f"    pose: {floats(fk_pose(ur10, P1))}\n    joints: [0.50", text)
     p = load_program(write(tmp_path, text))
-    assert p.waypoints[0].pose is not None
+    assert [w.pose for w in p.waypoints] == [tuple(fk_pose(ur10, P1)), tuple(fk_pose(ur10, P2))]  # read as written
     check_against_robot(p, ur10)
+    # each pose is held against its own waypoint's joints: swapped, both are refused
+    swapped = load_program(write(tmp_path, text.replace(floats(fk_pose(ur10, P1)), "FIRST")
+                                 .replace(floats(fk_pose(ur10, P2)), floats(fk_pose(ur10, P1)))
+                                 .replace("FIRST", floats(fk_pose(ur10, P2))), "swapped.yaml"))
+    with pytest.raises(InputError) as info:
+        check_against_robot(swapped, ur10)
+    assert [p.field for p in info.value.problems] == ["waypoints[0].pose", "waypoints[1].pose"]
 
 
 def test_pose_within_tolerance_is_accepted(tmp_path, ur10):
+    """The tolerance is 1 mm and 1 mrad: 0.9 of both is accepted, 1.1 of either is refused, saying by how much."""
     pose = fk_pose(ur10, P2)
     pose[0] += 0.9e-3
     pose[3] += 0.9e-3
     p = load_program(write(tmp_path, edit("    move: line", f"    pose: {floats(pose)}\n    move: line")))
     check_against_robot(p, ur10)
+    for k, by in ((0, "by 1.100 mm and 0.000 mrad"), (3, "by 0.000 mm and 1.100 mrad")):  # x, then phi about z
+        over = fk_pose(ur10, P2)
+        over[k] += 1.1e-3
+        p = load_program(write(tmp_path, edit("    move: line", f"    pose: {floats(over)}\n    move: line"),
+                               f"over{k}.yaml"))
+        with pytest.raises(InputError) as info:
+            check_against_robot(p, ur10)
+        (problem,) = info.value.problems
+        assert problem.field == "waypoints[1].pose" and by in problem.message, problem.message
 
 
 def test_pose_convention_is_zyx_phi_theta_psi(ur10):
