@@ -1,9 +1,10 @@
 """The six classes that held-out programs found, one small named program each (tests/data/issue11/).
 
 What the independent reference finds on each program is in test_reference.py. Here cobotplan is
-held against the same classes, as a user would run it (the CLI in-process), on those programs and on a second one where useful (the hanging variants in
-tests/data/issue11/, and variants written here by editing the YAML), every figure measured
-independently from the CSV (tests/props.py, pinocchio) or from the YAML.
+held against the same classes, as a user would run it (the CLI in-process), on those programs
+and on a second one where useful (the hanging variants in tests/data/issue11/, and variants
+written here by editing the YAML), every figure measured independently from the CSV
+(tests/props.py, pinocchio) or from the YAML.
 
 The programs are written by ``python tools/generate_programs.py issue11``.
 """

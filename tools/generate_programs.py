@@ -504,7 +504,7 @@ is the cheap side and turns joint 1 by about +148 deg; passing above (cart runs
 ahead, the flange goes round behind the axis) turns it by about -212 deg. C3 is
 taught with joint 1 and joint 6 one full turn away from the cheap side's values
 (a cable routing choice), so only the costlier side (above) reaches it.
-tests/test_programs.py plans the same program with the cheap side's end joints
+tests/test_pipeline_programs.py plans the same program with the cheap side's end joints
 too and checks that the two plans pass the blob on opposite sides.""",
         model="ur10", rail=(0.0, 1.2), radius=0.2, step=0.02,
         reference=(-1.2, -1.6, 1.6, -1.57, -1.57, 0.0),
@@ -635,7 +635,7 @@ verdict crossing, exit code 1, nothing written.""",
 # example is feasible, inside the travel, along which the arm's taught branch (the reference's
 # closed-form IK) exists at every sample; the taught joints are where the arm arrives along it,
 # so they name the witness's way round the flange. The speed and acceleration limits are not the
-# witness's to keep: tests/test_programs_planar.py checks cobotplan's CSV against them.
+# witness's to keep: tests/test_pipeline_programs_planar.py checks cobotplan's CSV against them.
 
 
 @dataclass
@@ -876,7 +876,7 @@ turns joint 1 by -2.914 rad and arrives with joint 1 and wrist 3 one turn (2 pi)
 values. So the plan goes the costlier way: the base passes on the flange's -y side, 0.150 m from it,
 down to cart_y = -0.190 m, for an integral of |v|^2 dt of 0.0844 m^2/s and 0.986 m of carriage path,
 against 0.0748 m^2/s and 0.929 m for the direct way (the same program with B's joint 1 and wrist 3 a
-turn lower, which tests/test_programs_planar.py plans: it goes clockwise). Measured from the CSVs."""))
+turn lower, which tests/test_pipeline_programs_planar.py plans: it goes clockwise). Measured from the CSVs."""))
     out.append(PlanarSpec(
         name="planar_ur10_gantry_narrow_y",
         header="""
