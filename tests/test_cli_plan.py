@@ -2,12 +2,16 @@
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import PROGRAMS
 from props import check_trajectory
+from test_outputs_csv import parse_csv
+from two_axes import PLANAR_XY, planned
 from typer.testing import CliRunner
 
 from cobotplan.cli import app
+from cobotplan.outputs.csv import NUMBER_RELATIVE_ERROR
 
 runner = CliRunner()
 
@@ -117,3 +121,15 @@ def test_no_taught_timing_warning_where_the_flange_starts_and_stops_at_rest(tmp_
         assert "taught timing makes the flange's velocity jump" not in result.output, (method, result.output)
     paper = runner.invoke(app, ["plan", str(PROGRAMS / "paper_ur10_line.yaml"), "-o", str(tmp_path / "p.csv")])
     assert paper.output.count("taught timing makes the flange's velocity jump") == 2  # linear timing: it does
+
+
+def test_plan_command_writes_two_cart_columns_in_mm(tmp_path):
+    out = tmp_path / "r.csv"
+    result = CliRunner().invoke(app, ["-q", "plan", str(PLANAR_XY), "--rate", "125", "--velocities", "--units", "deg",
+                                      "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    header, table = parse_csv(out.read_text())
+    assert header[:3] == ["t", "cart_x_mm", "cart_y_mm"] and header[9:11] == ["cart_x_mm_vel", "cart_y_mm_vel"]
+    assert len(header) == table.shape[1] == 17
+    traj = planned(125.0).trajectory
+    np.testing.assert_allclose(table[:, 1:3], traj.joints[:, :2] * 1000.0, rtol=NUMBER_RELATIVE_ERROR, atol=0)
