@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -67,15 +65,15 @@ def _line_poses(T0: np.ndarray, dp, rotvec, n: int) -> np.ndarray:
 # -- fit -------------------------------------------------------------------------------
 
 
-def test_fit_returns_parameters_quickly(robot):
+def test_fit_is_deterministic_and_reproduces_the_model(robot):
+    """The fit is a pure function of the model (no timing claim: speed lives in benchmarks/)."""
     k = fit(robot.model, robot.flange_id)
     assert isinstance(k, URKinematics)
-    best = np.inf
-    for _ in range(5):
-        t0 = time.perf_counter()
-        fit(robot.model, robot.flange_id)
-        best = min(best, time.perf_counter() - t0)
-    assert best < 5e-3
+    again = fit(robot.model, robot.flange_id)
+    assert again.dh == k.dh
+    q = np.random.default_rng(7).uniform(-np.pi, np.pi, (20, 6))
+    for row, pose in zip(q, k.forward(q)):
+        np.testing.assert_allclose(pose, robot.flange_in_base(row).homogeneous, atol=1e-12)
 
 
 @pytest.mark.parametrize("name", CB_ROBOTS)
