@@ -24,6 +24,7 @@ from .motion import SegmentMotion
 from .plan import Plan, plan_prepared, prepare
 from .program import load_program
 from .robot import Robot
+from .threshold import boundary
 from .verify import branch_geometry, cart_columns
 
 #: Smallest singular value of the arm Jacobian below which a warning is given.
@@ -326,13 +327,7 @@ def _least(plan: Plan, j: int, key: str, axis: int) -> float | None:
         high *= 2.0
         if high > low * HINT_MAX_FACTOR:
             return None
-    for _ in range(HINT_BISECTIONS):
-        mid = 0.5 * (low + high)
-        if passes(mid):
-            high = mid
-        else:
-            low = mid
-    return high
+    return boundary(passes, high, low, HINT_BISECTIONS)
 
 
 def _limit_hints(plan: Plan, j: int) -> list[str]:
@@ -413,13 +408,7 @@ def _largest_band(plan: Plan, j: int, key: str) -> float | None:
     low, high = 0.0, float(getattr(problem, key))
     if not _passes(plan, j, problem.replace(**{key: 0.0})):
         return None
-    for _ in range(HINT_BISECTIONS):
-        mid = 0.5 * (low + high)
-        if _passes(plan, j, problem.replace(**{key: mid})):
-            low = mid
-        else:
-            high = mid
-    return low
+    return boundary(lambda band: _passes(plan, j, problem.replace(**{key: band})), low, high, HINT_BISECTIONS)
 
 
 def _least_duration(plan: Plan, j: int) -> float | None:
@@ -454,13 +443,7 @@ def _least_duration(plan: Plan, j: int) -> float | None:
         low, high = high, high * 1.5
     else:
         return None
-    for _ in range(DURATION_BISECTIONS):
-        mid = 0.5 * (low + high)
-        if passes(mid):
-            high = mid
-        else:
-            low = mid
-    return high
+    return boundary(passes, high, low, DURATION_BISECTIONS)
 
 
 def _side_range(reg: Region, k: int, side: int, rail: tuple[float, float]) -> str:

@@ -77,6 +77,7 @@ import numpy as np
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
 from ..robot.model import base_targets
+from ..threshold import boundary
 from . import corridor as one_axis
 from .arm import arm_geometry, branch_of
 from .branches import taught_turn
@@ -426,13 +427,7 @@ def max_radius(problem: CartProblem, j: int) -> float:
     low, high = 0.0, float(min(np.linalg.norm(rho_start), np.linalg.norm(rho_end)))
     if passes(high * (1.0 - 1e-12)):
         return high
-    for _ in range(RADIUS_BISECTIONS):
-        mid = 0.5 * (low + high)
-        if passes(mid):
-            low = mid
-        else:
-            high = mid
-    return low
+    return boundary(passes, low, high, RADIUS_BISECTIONS)
 
 
 def _xy(q) -> str:
