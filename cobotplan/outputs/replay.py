@@ -3,9 +3,10 @@
 The scene is meshcat's (https://github.com/meshcat-dev/meshcat-python): its viewer bundle
 (three.js included) is inlined, and the scene is a list of meshcat commands (set_object,
 set_transform, set_property, set_animation) packed with msgpack, the same data meshcat's
-static-HTML export embeds. They are recorded in-process through meshcat's ``Visualizer``
-on a recording window, so no server, port or network is involved, and decoded by the page
-synchronously, so nothing is fetched either.
+static-HTML export embeds. They are recorded in-process on a recording window, through
+scene nodes that send the commands meshcat's ``Visualizer`` sends (:class:`_Node`), so no
+server, port or network is involved (nor meshcat's server-side imports), and decoded by the
+page synchronously, so nothing is fetched either.
 
 Scene graph (meshcat paths under ``/meshcat/cobotplan``, shifted so that the scene's middle
 is the viewer's origin): ``rail_x`` (and ``rail_y``, which rides along x with the carriage
@@ -24,8 +25,10 @@ commands' start-up does not change.
 from __future__ import annotations
 
 import base64
+import functools
 import html
 import json
+import types
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,20 +103,46 @@ class Replay:
                 f"</title><style>{STYLE}</style></head><body>\n{self.library}\n{self.fragment}\n</body></html>\n")
 
 
-def _meshcat():
-    """The meshcat package (its server module's pyzmq deprecation warning silenced: no server is used)."""
-    import warnings
+#: The meshcat modules the scene is built from (``meshcat.path``, ``.commands``, ``.geometry``, ``.animation``).
+_SCENE_MODULES = ("path", "commands", "geometry", "animation")
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
-        import meshcat
-    return meshcat
+
+@functools.cache
+def _meshcat() -> types.SimpleNamespace:
+    """meshcat's scene modules (``path``, ``commands``, ``geometry``, ``animation``) and its
+    viewer folder (``viewer``).
+
+    meshcat's package ``__init__`` also imports its live viewer's side (``Visualizer`` with
+    zmq, tornado, IPython and PIL), which a static page does not use and which costs several
+    times the scene modules' start-up. When meshcat is not imported yet, the scene modules are
+    loaded under the package's spec without running its ``__init__``, and the package entry is
+    dropped again, so that a later ``import meshcat`` gets the whole package (reusing them).
+    """
+    import importlib
+    import importlib.util
+    import sys
+
+    if "meshcat" in sys.modules:
+        package = sys.modules["meshcat"]
+        modules = {name: importlib.import_module(f"meshcat.{name}") for name in _SCENE_MODULES}
+    else:
+        spec = importlib.util.find_spec("meshcat")
+        if spec is None or not spec.submodule_search_locations:
+            raise ImportError("meshcat is not installed")
+        package = importlib.util.module_from_spec(spec)  # its __init__ not run
+        sys.modules["meshcat"] = package
+        try:
+            modules = {name: importlib.import_module(f"meshcat.{name}") for name in _SCENE_MODULES}
+        finally:
+            if sys.modules.get("meshcat") is package:
+                del sys.modules["meshcat"]
+    folder = Path(next(iter(package.__path__)))
+    return types.SimpleNamespace(**modules, viewer=folder / "viewer")
 
 
 def viewer_library() -> str:
     """meshcat's viewer bundle as one inline ``<script>`` element."""
-    meshcat = _meshcat()
-    source = (Path(meshcat.viewer_assets_path()) / "dist" / "main.min.js").read_text(encoding="utf-8")
+    source = (_meshcat().viewer / "dist" / "main.min.js").read_text(encoding="utf-8")
     return "<script>" + source.replace("</script", "<\\/script") + "</script>"
 
 
@@ -127,6 +156,32 @@ class _Recorder:
         import umsgpack
 
         self.commands.append(umsgpack.packb(command.lower()))
+
+
+class _Node:
+    """A path of the meshcat scene on a :class:`_Recorder`: what meshcat's ``Visualizer`` does
+    on a live viewer (``node[name]``, ``set_object``, ``set_transform``, ``set_property``,
+    ``set_animation``), with the same commands."""
+
+    __slots__ = ("window", "path")
+
+    def __init__(self, window: _Recorder, path):
+        self.window, self.path = window, path
+
+    def __getitem__(self, name: str) -> _Node:
+        return _Node(self.window, self.path.append(name))
+
+    def set_object(self, geometry, material=None) -> None:
+        self.window.send(_meshcat().commands.SetObject(geometry, material, self.path))
+
+    def set_transform(self, matrix: np.ndarray) -> None:
+        self.window.send(_meshcat().commands.SetTransform(matrix, self.path))
+
+    def set_property(self, key: str, value) -> None:
+        self.window.send(_meshcat().commands.SetProperty(key, value, self.path))
+
+    def set_animation(self, animation, play: bool = True, repetitions: int = 1) -> None:
+        self.window.send(_meshcat().commands.SetAnimation(animation, play=play, repetitions=repetitions))
 
 
 class _Track:
@@ -207,8 +262,7 @@ def _segment_transform(a, b) -> np.ndarray:
 
 def _mesh(geometry_object: pin.GeometryObject):
     """meshcat geometry of one pinocchio geometry object (meshes and basic shapes), or None."""
-    import meshcat.geometry as mg
-
+    mg = _meshcat().geometry
     geo = geometry_object.geometry
     kind = type(geo).__name__
     if hasattr(geo, "num_tris") and hasattr(geo, "vertices"):
@@ -238,8 +292,7 @@ def _joint_axis(model: pin.Model, j: int) -> np.ndarray:
 def _draw_robot(vis, model: pin.Model, geometry: pin.GeometryModel | None, node_paths: list[str],
                 flange_frame: int) -> None:
     """Meshes (or cylinders along the links) under the joint nodes, and the flange marker."""
-    import meshcat.geometry as mg
-
+    mg = _meshcat().geometry
     material = mg.MeshPhongMaterial(color=ROBOT_COLOR, reflectivity=0.3)
     parent_path = ["arm"] + node_paths  # joint 0 (universe) is the mounted base
     drawn = False
@@ -310,9 +363,13 @@ _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismat
 
 def _joint_tracks(model: pin.Model, arm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per frame and arm joint: the joint's placement in its parent joint's frame (pinocchio's
-    ``liMi``), translations (F, J, 3) and three.js quaternions x, y, z, w (F, J, 4)."""
-    from scipy.spatial.transform import Rotation
+    ``liMi``), translations (F, J, 3) and three.js quaternions x, y, z, w (F, J, 4).
 
+    A revolute joint's rotation is its placement's quaternion p times the turn by q about its
+    axis a, p (a sin(q/2), cos(q/2)) = cos(q/2) p + sin(q/2) p (a, 0): linear in cos(q/2) and
+    sin(q/2), with the two quaternions p and p (a, 0) (the turn by pi) from pinocchio, so all
+    frames are computed at once and the track is continuous (no sign flips between frames).
+    """
     count, joints = len(arm), model.njoints - 1
     pos = np.empty((count, joints, 3))
     quat = np.empty((count, joints, 4))
@@ -322,22 +379,21 @@ def _joint_tracks(model: pin.Model, arm: np.ndarray) -> tuple[np.ndarray, np.nda
             placement = model.jointPlacements[j + 1]
             axis = _joint_axis(model, j + 1)
             q = arm[:, model.idx_qs[j + 1]]
+            fixed = pin.Quaternion(placement.rotation)
             if kind in _REVOLUTE:
-                rot = Rotation.from_matrix(placement.rotation) * Rotation.from_rotvec(q[:, None] * axis)
+                half_turn = (fixed * pin.Quaternion(pin.AngleAxis(np.pi, axis))).coeffs()
+                quat[:, j] = np.outer(np.cos(0.5 * q), fixed.coeffs()) + np.outer(np.sin(0.5 * q), half_turn)
                 pos[:, j] = placement.translation
             else:
-                rot = Rotation.from_matrix(np.broadcast_to(placement.rotation, (count, 3, 3)))
+                quat[:, j] = fixed.coeffs()
                 pos[:, j] = placement.translation + (q[:, None] * axis) @ placement.rotation.T
-            quat[:, j] = rot.as_quat()
         return pos, quat
     data = model.createData()
-    rot = np.empty((count, joints, 3, 3))
     for f, q in enumerate(arm):
         pin.forwardKinematics(model, data, q)
         for j in range(joints):
-            rot[f, j] = data.liMi[j + 1].rotation
+            quat[f, j] = pin.Quaternion(data.liMi[j + 1].rotation).coeffs()
             pos[f, j] = data.liMi[j + 1].translation
-    quat = Rotation.from_matrix(rot.reshape(-1, 3, 3)).as_quat().reshape(count, joints, 4)
     return pos, quat
 
 
@@ -367,8 +423,8 @@ def replay(robot: Robot, times, rows, radius: float, path_points, waypoints: Seq
         ValueError: shapes that do not fit, unknown cart axis names, no finite row.
     """
     meshcat = _meshcat()
-    import meshcat.geometry as mg
-    from meshcat.animation import Animation, AnimationClip
+    mg = meshcat.geometry
+    Animation, AnimationClip = meshcat.animation.Animation, meshcat.animation.AnimationClip
 
     times = np.asarray(times, dtype=float)
     rows = np.asarray(rows, dtype=float)
@@ -390,7 +446,7 @@ def replay(robot: Robot, times, rows, radius: float, path_points, waypoints: Seq
     arm = frame_rows[:, k:]
 
     recorder = _Recorder()
-    vis = meshcat.Visualizer(window=recorder)[ROOT]
+    vis = _Node(recorder, meshcat.path.Path(("meshcat", ROOT)))
     vis["/Background"].set_property("top_color", [0.97, 0.97, 0.98])
     vis["/Background"].set_property("bottom_color", [0.82, 0.85, 0.89])
 
