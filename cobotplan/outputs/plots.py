@@ -593,6 +593,46 @@ def _segment_axes(title: str, panels: int = 1, height: float = 2.6, legend_right
     return fig, axes
 
 
+def _pixel_samples(x: np.ndarray, series, span: tuple[float, float], pixels: tuple[float, float]) -> np.ndarray:
+    """Indices of the samples that draw as all of them do on the pixel columns of an axes:
+    per column, its first and last sample and the lowest and highest of every one of
+    ``series`` (M4 decimation: a line through them inks the same pixels, to within one pixel
+    and antialiasing), and both ends of
+    every run of values that are not finite (the gaps stay). All of them when there are few
+    samples per column.
+
+    Args:
+        x: Increasing abscissae, shape (N,).
+        series: Ordinates drawn against x (each of shape (N,)).
+        span: The x range the axes show.
+        pixels: The axes' left edge and width in device pixels (:func:`_pixels`).
+    """
+    n = len(x)
+    left, width = pixels
+    if n <= 4 * width:
+        return np.arange(n)
+    lo, hi = span
+    col = np.floor(left + (np.asarray(x, dtype=float) - lo) / max(hi - lo, 1e-300) * width).astype(np.int64)
+    new = np.flatnonzero(np.r_[True, col[1:] != col[:-1]])
+    keep = [new, np.r_[new[1:] - 1, n - 1]]
+    counts = np.diff(np.r_[new, n])
+    for y in series:
+        y = np.asarray(y, dtype=float)
+        finite = np.isfinite(y)
+        order = np.lexsort((np.where(finite, y, np.inf), col))  # by column, then value (gaps last)
+        highest = np.cumsum(counts) - 1 - np.add.reduceat((~finite[order]).astype(np.int64), new)
+        keep += [order[new], order[np.maximum(highest, new)]]
+        change = np.flatnonzero(finite[1:] != finite[:-1])
+        keep += [change, change + 1]
+    return np.unique(np.concatenate(keep))
+
+
+def _pixels(fig, ax) -> tuple[float, float]:
+    """The axes' left edge and width in device pixels at :data:`DPI`."""
+    box = ax.get_position()
+    return box.x0 * fig.get_figwidth() * DPI, box.width * fig.get_figwidth() * DPI
+
+
 def _mark_failure(ax, failing: float | None, reason: Reason | None) -> None:
     if failing is not None:
         ax.axvline(failing, color=FAIL_COLOR, linewidth=1.2, linestyle="-.",
@@ -640,25 +680,33 @@ def segment_region_figure(plan: Plan, seg: SegmentPlan, cart: np.ndarray | None 
     r_c = float(program.singularity.radius)
     keep = Bounds.of(program).clearance
     reg = region(m, plan.robot.axis_xy, r_c)
+    span, pixels = (m.t0, m.t1), _pixels(fig, ax)
+
+    def on_pixels(a: int, b: int, *series) -> np.ndarray:  # samples a..b that draw as all of them
+        return a + _pixel_samples(m.times[a:b + 1], [y[a:b + 1] for y in series], span, pixels)
+
     for a, b in reg.runs():
-        idx = slice(a, b + 1)
+        idx = on_pixels(a, b, reg.lower, reg.upper)
         ax.fill_between(m.times[idx], reg.lower[idx], reg.upper[idx], color=REGION_COLOR, edgecolor=REGION_EDGE,
                         linewidth=0.6, label=f"non-admissible, r_C = {r_c:g} m" if a == reg.runs()[0][0]
                         else None)
     if keep > r_c:
         wide = region(m, plan.robot.axis_xy, keep)
         for a, b in wide.runs():
-            idx = slice(a, b + 1)
+            idx = on_pixels(a, b, wide.lower, wide.upper)
             for edge in (wide.lower[idx], wide.upper[idx]):
                 ax.plot(m.times[idx], edge, color=REGION_EDGE, linewidth=0.8, linestyle="--")
     law = seg.joints[:, 0] if seg.joints is not None else None
+    last = len(m.times) - 1
     if law is not None:
         lo, hi = corridor(region(m, plan.robot.axis_xy, keep), law, rail)
-        ax.fill_between(m.times, lo, hi, color=CORRIDOR_COLOR, alpha=0.55, linewidth=0, zorder=0,
+        idx = on_pixels(0, last, lo, hi, law)
+        ax.fill_between(m.times[idx], lo[idx], hi[idx], color=CORRIDOR_COLOR, alpha=0.55, linewidth=0, zorder=0,
                         label="corridor kept")
-        ax.plot(m.times, law, color=LAW_COLOR, linewidth=1.8, label=f"cart law, {plan.method}")
+        ax.plot(m.times[idx], law[idx], color=LAW_COLOR, linewidth=1.8, label=f"cart law, {plan.method}")
     elif cart is not None:
-        ax.plot(m.times, cart, color=DIAGNOSTIC_COLOR, linewidth=1.4, linestyle="--",
+        idx = on_pixels(0, last, cart)
+        ax.plot(m.times[idx], cart[idx], color=DIAGNOSTIC_COLOR, linewidth=1.4, linestyle="--",
                 label="cart linear (shown only)")
     ax.plot([m.t0, m.t1], [m.q_start[0], m.q_end[0]], "o", color="k", markersize=4, label="taught cart",
             zorder=5)
@@ -695,12 +743,14 @@ def segment_clearance_figure(plan: Plan, seg: SegmentPlan, rows: np.ndarray | No
                               panels=2 if ur else 1, height=2.1, legend_right=True)
     ax = axes[0]
     r_c, keep = float(program.singularity.radius), Bounds.of(program).clearance
+    span, pixels = (m.t0, m.t1), _pixels(fig, ax)
     if rows is not None:
         finite = np.all(np.isfinite(rows), axis=1)
         clear = np.full(len(rows), np.nan)
         if finite.any():
             clear[finite] = robot.clearance(robot.flange_positions_world(rows[finite]), _cart(rows[finite], k))
-        ax.plot(m.times, clear, color=GUESS_COLOR, linewidth=1.5, label="flange to joint 1's axis")
+        idx = _pixel_samples(m.times, [clear], span, pixels)
+        ax.plot(m.times[idx], clear[idx], color=GUESS_COLOR, linewidth=1.5, label="flange to joint 1's axis")
     ax.axhline(r_c, color=FAIL_COLOR, linewidth=1.0, label=f"r_C = {r_c:g} m")
     if keep > r_c:
         ax.axhline(keep, color=FAIL_COLOR, linewidth=1.0, linestyle="--", label=f"r_C + margin = {keep:g} m")
@@ -709,8 +759,10 @@ def segment_clearance_figure(plan: Plan, seg: SegmentPlan, rows: np.ndarray | No
     if ur:
         ax = axes[1]
         if rows is not None:
-            ax.plot(m.times, np.abs(np.sin(rows[:, k + 4])), color="C4", linewidth=1.3, label="wrist |sin q5|")
-            ax.plot(m.times, np.abs(np.sin(rows[:, k + 2])), color="C2", linewidth=1.3, label="elbow |sin q3|")
+            wrist, elbow = np.abs(np.sin(rows[:, k + 4])), np.abs(np.sin(rows[:, k + 2]))
+            idx = _pixel_samples(m.times, [wrist, elbow], span, pixels)
+            ax.plot(m.times[idx], wrist[idx], color="C4", linewidth=1.3, label="wrist |sin q5|")
+            ax.plot(m.times[idx], elbow[idx], color="C2", linewidth=1.3, label="elbow |sin q3|")
         for band, name, color in zip(bands, ("wrist", "elbow"), ("C4", "C2")):
             if band > 0:
                 ax.axhline(np.sin(band), color=color, linestyle="--", linewidth=1.0,
@@ -730,6 +782,24 @@ def segment_clearance_figure(plan: Plan, seg: SegmentPlan, rows: np.ndarray | No
 
 #: Smallest speed ratio shown on the (logarithmic) speed axis.
 SPEED_RATIO_FLOOR = 1e-3
+_SUPERSCRIPTS = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+
+
+def _power_of_ten_formatter():
+    """Tick labels 10⁻³, 10⁰, ... of a logarithmic axis in plain text (superscript digits):
+    what matplotlib's default shows, without its mathtext parser (a large part of a figure's
+    first rendering)."""
+    import math
+
+    from matplotlib.ticker import FuncFormatter
+
+    def label(value, _position):
+        if not value > 0:
+            return ""
+        power = math.log10(value)
+        return "10" + str(round(power)).translate(_SUPERSCRIPTS) if abs(power - round(power)) < 1e-9 else ""
+
+    return FuncFormatter(label)
 
 
 def segment_speed_figure(plan: Plan, seg: SegmentPlan, rows: np.ndarray | None, failing: float | None = None):
@@ -744,20 +814,22 @@ def segment_speed_figure(plan: Plan, seg: SegmentPlan, rows: np.ndarray | None, 
         speeds = np.abs(np.diff(rows, axis=0)) / dt[:, None]
         mid = 0.5 * (m.times[1:] + m.times[:-1])
         limits = Bounds.of(plan.program).velocity_limits
-        for a, (vmax, name) in enumerate(zip(limits, robot.cart_names)):
-            if vmax:
-                ax.plot(mid, speeds[:, a] / float(vmax), color=CART_COLORS[a], linewidth=1.2,
-                        linestyle="-" if k == 1 else "--", label=name)
         ratio = speeds[:, k:] / robot.velocity_limit
+        drawn = [(a, speeds[:, a] / float(vmax)) for a, vmax in enumerate(limits[:k]) if vmax]
+        shown = np.maximum(ratio, SPEED_RATIO_FLOOR)
+        idx = _pixel_samples(mid, [c for _, c in drawn] + list(shown.T), (m.t0, m.t1), _pixels(fig, ax))
+        for a, cart_ratio in drawn:
+            ax.plot(mid[idx], cart_ratio[idx], color=CART_COLORS[a], linewidth=1.2,
+                    linestyle="-" if k == 1 else "--", label=robot.cart_names[a])
         for j, name in enumerate(robot.joint_names):
-            ax.plot(mid, np.maximum(ratio[:, j], SPEED_RATIO_FLOOR), color=JOINT_COLORS[j + 1], linewidth=1.2,
-                    label=name)
+            ax.plot(mid[idx], shown[idx, j], color=JOINT_COLORS[j + 1], linewidth=1.2, label=name)
         if np.isfinite(ratio).any():
             top = max(top, float(np.nanmax(ratio)))
     ax.axhline(1.0, color="k", linewidth=1.0, linestyle="--", label="limit")
     _mark_failure(ax, failing, seg.reason)
     ax.set_xlim(m.t0, m.t1)
     ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(_power_of_ten_formatter())
     ax.set_ylim(SPEED_RATIO_FLOOR, 2.0 * top)
     ax.set_ylabel("speed / limit")
     ax.set_xlabel("t [s]")
