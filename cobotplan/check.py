@@ -84,9 +84,19 @@ def check_file(path: Path) -> ProgramCheck:
         robot, motions = prepare(program)
     except InputError as err:
         return ProgramCheck(Path(path), Path(path).stem, False, tuple(str(p) for p in err.problems))
-    plan = plan_prepared(program, robot, motions, "corridor")
-    segments = tuple(check_segment(plan, j) for j in range(len(motions)))
-    return ProgramCheck(Path(path), program.display_name, True, (), segments, tuple(map(str, program.warnings)))
+    return check_plan(plan_prepared(program, robot, motions, "corridor"), Path(path))
+
+
+def check_plan(plan: Plan, path: Path | None = None) -> ProgramCheck:
+    """:func:`check_file`'s verdict from a corridor plan of the program at the planner's grid
+    (``plan_program(program, "corridor")``, as check plans it), without planning it again."""
+    if plan.method != "corridor" or plan.rate is not None:
+        raise ValueError(f"check needs a corridor plan at the planner's grid, got {plan.method}"
+                         + (" at a rate" if plan.rate is not None else ""))
+    program = plan.program
+    segments = tuple(check_segment(plan, j) for j in range(len(plan.segments)))
+    return ProgramCheck(Path(path if path is not None else program.path), program.display_name, True, (), segments,
+                        tuple(map(str, program.warnings)))
 
 
 def check_segment(plan: Plan, j: int) -> SegmentCheck:

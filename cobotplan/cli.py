@@ -613,9 +613,9 @@ def report(
     """
     out = _out(ctx, quiet, verbose)
     result = _plan_only(out, program, method, outputs=(output,))
-    from .check import check_file
+    from .check import check_file, check_plan
 
-    checked = check_file(program)
+    checked = check_plan(result, program) if result.method == "corridor" else check_file(program)
     if not checked.valid:  # the plan read it: only a file changed underneath gets here
         for e in checked.errors:
             out.flag("error", e)

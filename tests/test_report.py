@@ -426,3 +426,96 @@ def test_a_replay_alone_is_a_complete_page(ur10):
     assert page.startswith("<!DOCTYPE html>") and "<title>just the replay</title>" in page
     assert page.index(replay.library) < page.index(replay.fragment)
     assert 'id="alone"' in replay.fragment and replay.frames == 61 and replay.duration == pytest.approx(2.0)
+
+
+# -- what the paper report replays, against the CSV's rows --------------------------------
+
+
+def _world_links(config: dict, robot, frame: int) -> tuple[np.ndarray, list[pin.SE3]]:
+    """The cart's position and each link node's world pose at ``frame``, composed from the
+    report's animation tracks (cart position, then each joint's quaternion on its placement)."""
+    commands = [umsgpack.unpackb(base64.b64decode(c)) for c in config["commands"]]
+    animation = next(c for c in commands if c["type"] == "set_animation")
+    tracks = {a["path"]: {t["name"]: np.frombuffer(t["values"].data, dtype=np.float32) for t in a["clip"]["tracks"]}
+              for a in animation["animations"]}
+    cart = tracks["/" + "/".join(config["cart"])][".position"].reshape(-1, 3)[frame].astype(float)
+    world, poses = pin.SE3(np.eye(3), cart) * robot.mount, []
+    for j, link in enumerate(config["links"], start=1):
+        x, y, z, w = tracks["/" + "/".join(link)][".quaternion"].reshape(-1, 4)[frame].astype(float)
+        world = world * pin.SE3(pin.Quaternion(w, x, y, z).normalized().matrix(),
+                                robot.model.jointPlacements[j].translation)
+        poses.append(world)
+    return cart, poses
+
+
+def test_the_paper_replay_puts_the_cart_and_every_link_where_the_csv_rows_put_them(paper, tmp_path):
+    """At frames spread over the 200 s, the cart and the link frames composed from the
+    report's tracks agree within 1 mm (and 1 mrad) with the forward kinematics of the rows
+    that ``cobotplan plan`` writes to CSV, interpolated at the frame's time."""
+    csv = tmp_path / "paper.csv"
+    result = runner.invoke(app, ["plan", str(PROGRAMS / "paper_ur10_line.yaml"), "-q", "-o", str(csv)])
+    assert result.exit_code == 0, result.output
+    table = np.loadtxt(csv, delimiter=",", skiprows=1)
+    times, rows = table[:, 0], table[:, 1:]
+    config = _Page(paper[0].read_text()).config()
+    robot = plan_program(load_program(PROGRAMS / "paper_ur10_line.yaml")).robot
+    data = robot.model.createData()
+    for frame in (0, 1, 1234, 3000, 4567, 6000):
+        t = frame / config["fps"]
+        row = np.array([np.interp(t, times, rows[:, c]) for c in range(rows.shape[1])])
+        cart, poses = _world_links(config, robot, frame)
+        assert abs(cart[0] - row[0]) < 1e-3 and np.all(cart[1:] == 0.0)
+        pin.forwardKinematics(robot.model, data, row[1:])
+        for j, pose in enumerate(poses, start=1):
+            expected = robot.base_in_world(row[0]) * data.oMi[j]
+            assert np.linalg.norm(pose.translation - expected.translation) < 1e-3, (frame, j)
+            assert np.linalg.norm(pin.log3(pose.rotation.T @ expected.rotation)) < 1e-3, (frame, j)
+        # the flange, by the robot's own forward kinematics of the row, is where the last link puts it
+        flange = poses[-1] * robot.model.frames[robot.flange_id].placement
+        assert np.linalg.norm(flange.translation - robot.flange_in_world(row).translation) < 1e-3, frame
+
+
+def test_a_revolute_track_is_continuous_and_of_unit_length(ur10):
+    """The quaternion tracks are linear in cos(q/2), sin(q/2): unit length, and no sign flip
+    between frames (three.js interpolates neighbouring keys), even over several turns."""
+    count = 301
+    arm = np.outer(np.linspace(0.0, 1.0, count), [3 * np.pi, -2 * np.pi, 1.0, 7.0, -4.0, 12.0])
+    pos, quat = rp._joint_tracks(ur10.model, arm)
+    assert np.allclose(np.linalg.norm(quat, axis=2), 1.0, atol=1e-12)
+    assert np.all(np.sum(quat[1:] * quat[:-1], axis=2) > 0.99)
+    for f in (0, 150, 300):  # pinocchio's liMi, frame by frame
+        data = ur10.model.createData()
+        pin.forwardKinematics(ur10.model, data, arm[f])
+        for j in range(6):
+            x, y, z, w = quat[f, j]
+            assert np.allclose(pin.Quaternion(w, x, y, z).matrix(), data.liMi[j + 1].rotation, atol=1e-12)
+            assert np.allclose(pos[f, j], data.liMi[j + 1].translation, atol=1e-12)
+
+
+def test_the_report_loads_meshcat_s_scene_modules_only_and_meshcat_stays_whole():
+    code = ("import sys; from cobotplan.outputs import replay as rp; from cobotplan.robot import load_robot; "
+            "import numpy as np, pinocchio as pin; robot = load_robot('ur10', None, 'tool0', pin.SE3.Identity()); "
+            "rp.replay(robot, np.linspace(0, 1, 5), np.zeros((5, 7)), 0.2, np.zeros((0, 3))); "
+            "print(sorted(m for m in ('meshcat', 'meshcat.visualizer', 'zmq', 'IPython', 'tornado', 'scipy.spatial') "
+            "if m in sys.modules)); import meshcat; print(meshcat.Visualizer.__name__, "
+            "meshcat.geometry is rp._meshcat().geometry)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split("\n")[:2] == ["[]", "Visualizer True"], out.stdout + out.stderr
+
+
+@pytest.mark.parametrize("name", ["paper_ur10_line.yaml", "infeasible_crossing.yaml", "ur10_multi_segment.yaml",
+                                  "infeasible_endpoint_inside.yaml"])
+def test_check_s_verdict_from_the_report_s_corridor_plan_is_check_file_s(name):
+    from cobotplan.check import check_plan
+
+    plan = plan_program(load_program(PROGRAMS / name))
+    assert plan.method == "corridor"
+    assert check_plan(plan, PROGRAMS / name) == check_file(PROGRAMS / name)
+
+
+def test_check_plan_refuses_a_plan_of_another_method():
+    from cobotplan.check import check_plan
+
+    plan = plan_program(load_program(PROGRAMS / "paper_ur10_line.yaml"), "linear")
+    with pytest.raises(ValueError, match="check needs a corridor plan at the planner's grid, got linear"):
+        check_plan(plan)
