@@ -145,6 +145,10 @@ def commands(runs: int, scratch: Path) -> None:
     report_alone("cobotplan compare", a, "  [target: <= 1.0 s]")
     a = [run(cobotplan("plan", str(PAPER), "-q", "-o", str(scratch / "paper.csv"))) for _ in range(runs)]
     report_alone("cobotplan plan", a, "  [target: <= 1.0 s]")
+    page = scratch / "paper.html"
+    a, b = paired(cobotplan("report", str(PAPER), "-q", "-o", str(page)), [sys.executable, "-c", IMPORTS], runs)
+    report_pair(f"cobotplan report programs/paper_ur10_line.yaml -o paper.html ({page.stat().st_size / 1e6:.2f} MB)",
+                "imports only", a, b, "  [targets: <= 2 s, <= 5 MB]")
 
 
 # -- in process ------------------------------------------------------------------------------
