@@ -292,3 +292,25 @@ def test_a_crossing_s_only_hint_reads_as_a_sentence(tmp_path):
     seg = doc["programs"][0]["segments"][0]
     assert seg["reason"] == "crossing"
     assert seg["hints"][0].startswith("shrink singularity.radius below ")
+
+
+@pytest.mark.parametrize("name", ["paper_ur10_line.yaml", "infeasible_crossing.yaml", "ur10_multi_segment.yaml",
+                                  "infeasible_endpoint_inside.yaml"])
+def test_check_s_verdict_from_the_report_s_corridor_plan_is_check_file_s(name):
+    from cobotplan.check import check_file, check_plan
+    from cobotplan.plan import plan_program
+    from cobotplan.program import load_program
+
+    plan = plan_program(load_program(PROGRAMS / name))
+    assert plan.method == "corridor"
+    assert check_plan(plan, PROGRAMS / name) == check_file(PROGRAMS / name)
+
+
+def test_check_plan_refuses_a_plan_of_another_method():
+    from cobotplan.check import check_plan
+    from cobotplan.plan import plan_program
+    from cobotplan.program import load_program
+
+    plan = plan_program(load_program(PROGRAMS / "paper_ur10_line.yaml"), "linear")
+    with pytest.raises(ValueError, match="check needs a corridor plan at the planner's grid, got linear"):
+        check_plan(plan)

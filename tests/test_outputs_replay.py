@@ -180,3 +180,20 @@ def test_a_urdf_arm_is_drawn_with_its_meshes_or_with_links_when_they_cannot_be_f
                  if c["type"] == "set_object" and c["path"].startswith(shoulder + "/")
                  and c["path"].count("/") == shoulder.count("/") + 1}
         assert kind in kinds, (urdf, kinds)
+
+
+def test_a_revolute_track_is_continuous_and_of_unit_length(ur10):
+    """The quaternion tracks are linear in cos(q/2), sin(q/2): unit length, and no sign flip
+    between frames (three.js interpolates neighbouring keys), even over several turns."""
+    count = 301
+    arm = np.outer(np.linspace(0.0, 1.0, count), [3 * np.pi, -2 * np.pi, 1.0, 7.0, -4.0, 12.0])
+    pos, quat = rp._joint_tracks(ur10.model, arm)
+    assert np.allclose(np.linalg.norm(quat, axis=2), 1.0, atol=1e-12)
+    assert np.all(np.sum(quat[1:] * quat[:-1], axis=2) > 0.99)
+    for f in (0, 150, 300):  # pinocchio's liMi, frame by frame
+        data = ur10.model.createData()
+        pin.forwardKinematics(ur10.model, data, arm[f])
+        for j in range(6):
+            x, y, z, w = quat[f, j]
+            assert np.allclose(pin.Quaternion(w, x, y, z).matrix(), data.liMi[j + 1].rotation, atol=1e-12)
+            assert np.allclose(pos[f, j], data.liMi[j + 1].translation, atol=1e-12)
