@@ -43,8 +43,9 @@ IMPORTS = "import numpy, pinocchio, pydantic, yaml, typer, rich"
 #: The paper's gradient descent on eq. (10): its iteration count (§4) and our fixed step [m per unit gradient].
 PAPER_ITERATIONS = 53_707
 PAPER_GD_RATE = 2e-5
-#: Rows of the large plan: the paper's 200 s line at this planner.step gives 10^6 intervals.
-LARGE_STEP = 2e-4
+#: Rows of the large plan: the paper's 200 s line at this planner.step gives 10^6 rows (the most a
+#: trajectory may have: 999,999 intervals).
+LARGE_STEP = 200.0 / 999_999
 SECTIONS = ("startup", "rows", "commands", "blas", "laws", "planar")
 
 
@@ -118,7 +119,7 @@ def startup(runs: int, scratch: Path) -> None:
 
 
 def large_program(scratch: Path) -> Path:
-    """The paper's line at planner.step LARGE_STEP: 10^6 + 1 rows."""
+    """The paper's line at planner.step LARGE_STEP: 10^6 rows."""
     data = yaml.safe_load(PAPER.read_text())
     data["planner"]["step"] = LARGE_STEP
     path = scratch / "paper_1e6.yaml"
@@ -127,10 +128,10 @@ def large_program(scratch: Path) -> Path:
 
 
 def rows(runs: int, scratch: Path) -> None:
-    print("10^6 rows: the paper's line at planner.step 2e-4 s, planned to CSV, against numpy.savetxt")
+    print("10^6 rows: the paper's line at planner.step 200/999999 s, planned to CSV, against numpy.savetxt")
     path = large_program(scratch)
     savetxt = [sys.executable, "-c", "import numpy as np, sys; "
-               "np.savetxt(sys.argv[1], np.random.default_rng(0).random((1000001, 8)), fmt='%.10g', delimiter=',')",
+               "np.savetxt(sys.argv[1], np.random.default_rng(0).random((1000000, 8)), fmt='%.10g', delimiter=',')",
                str(scratch / "savetxt.csv")]
     a, b = paired(cobotplan("plan", str(path), "-q", "-o", str(scratch / "big.csv")), savetxt, max(3, runs // 3))
     report_pair("cobotplan plan paper_1e6.yaml -q -o big.csv (10^6 rows)", "savetxt %.10g, same shape", a, b,
