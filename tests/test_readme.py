@@ -191,8 +191,9 @@ def _cells(line: str, bar: str) -> list[str]:
 
 
 def normalise(text: str) -> list[str]:
-    """Lines without trailing spaces, the wall-time cells of every table blanked, no trailing blank lines."""
-    lines = [line.rstrip() for line in text.splitlines()]
+    """Lines without trailing spaces, the wall-time cells of every table blanked, file sizes to one
+    decimal in MB (the report's PNGs vary by a few kB with the encoder), no trailing blank lines."""
+    lines = [re.sub(r"\((\d+\.\d)\d MB\)", r"(\1 MB)", line.rstrip()) for line in text.splitlines()]
     out: list[str] = []
     header: list[str] | None = None
     times: set[int] = set()
@@ -271,6 +272,8 @@ def test_the_comparison_can_fail():
     assert mismatch(shown, real.replace("1001 rows", "1002 rows")) is not None
     assert mismatch(shown, real + "an extra line\n") is not None
     assert mismatch(shown[:-1] + ["wrote 1001 rows to other.csv"], real) is not None
+    assert mismatch(["wrote r.html (2.32 MB)"], "wrote r.html (2.31 MB)\n") is None
+    assert mismatch(["wrote r.html (2.32 MB)"], "wrote r.html (2.41 MB)\n") is not None
 
 
 def test_setup_has_the_two_commands():
