@@ -24,3 +24,37 @@ def at_rate(plan, rate_hz: float, velocities: bool = True):
     r = plan_program(plan.program, plan.method, rate_hz=rate_hz, velocities=velocities)
     return SimpleNamespace(trajectory=r.trajectory, velocities=r.rate.velocities if r.rate else None, ok=r.ok,
                            failures=r.findings, plan=r)
+
+
+@pytest.fixture(scope="session")
+def plans():
+    """The plan of a program on the planner's grid (cached; asserted feasible)."""
+    from cobotplan.plan import plan_program
+    from cobotplan.program import load_program
+
+    cache = {}
+
+    def get(path: Path):
+        if path not in cache:
+            cache[path] = plan_program(load_program(path))
+            assert cache[path].ok, cache[path].findings
+        return cache[path]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def resampled():
+    """The plan of a program at a rate (cached)."""
+    from cobotplan.plan import plan_program
+    from cobotplan.program import load_program
+
+    cache = {}
+
+    def get(path: Path, rate: float, **kw):
+        key = (path, rate, tuple(sorted(kw.items())))
+        if key not in cache:
+            cache[key] = plan_program(load_program(path), rate_hz=rate, **kw)
+        return cache[key]
+
+    return get

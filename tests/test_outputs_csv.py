@@ -18,8 +18,7 @@ from two_axes import planned
 
 from cobotplan.outputs import csv as export
 from cobotplan.outputs.csv import NUMBER_RELATIVE_ERROR, csv_text, write_atomic
-from cobotplan.plan import Trajectory, plan_program
-from cobotplan.program import load_program
+from cobotplan.plan import Trajectory
 
 UR_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
              "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
@@ -210,33 +209,6 @@ def test_write_atomic_failure_before_fdopen_closes_the_descriptor(tmp_path, monk
 
 
 # -- the CSV at a rate, with velocities, in SI and in mm/deg ------------------------------------------------------
-
-
-@pytest.fixture(scope="module")
-def plans():
-    cache = {}
-
-    def get(path: Path):
-        if path not in cache:
-            cache[path] = plan_program(load_program(path))
-            assert cache[path].ok, cache[path].findings
-        return cache[path]
-
-    return get
-
-
-@pytest.fixture(scope="module")
-def resampled():
-    """The plan of a program at a rate (cached)."""
-    cache = {}
-
-    def get(path: Path, rate: float, **kw):
-        key = (path, rate, tuple(sorted(kw.items())))
-        if key not in cache:
-            cache[key] = plan_program(load_program(path), rate_hz=rate, **kw)
-        return cache[key]
-
-    return get
 
 
 def parse_csv(text: str) -> tuple[list[str], np.ndarray]:

@@ -35,33 +35,6 @@ TIGHT = PROGRAMS / "ur10_tight_cart.yaml"
 ODD_RATE = 300.0 / 7.0
 
 
-@pytest.fixture(scope="module")
-def plans():
-    cache = {}
-
-    def get(path: Path):
-        if path not in cache:
-            cache[path] = plan_program(load_program(path))
-            assert cache[path].ok, cache[path].findings
-        return cache[path]
-
-    return get
-
-
-@pytest.fixture(scope="module")
-def resampled():
-    """The plan of a program at a rate (cached)."""
-    cache = {}
-
-    def get(path: Path, rate: float, **kw):
-        key = (path, rate, tuple(sorted(kw.items())))
-        if key not in cache:
-            cache[key] = plan_program(load_program(path), rate_hz=rate, **kw)
-        return cache[key]
-
-    return get
-
-
 def worst(plan, attr, pick=max):
     """A figure over every segment's measurement at the rate."""
     return pick(getattr(m, attr) for m in plan.rate.measurements)
