@@ -58,3 +58,21 @@ def resampled():
         return cache[key]
 
     return get
+
+
+@pytest.fixture(scope="session")
+def paper_plan():
+    """The paper case planned on the planner's grid."""
+    from cobotplan.plan import plan_program
+    from cobotplan.program import load_program
+
+    return plan_program(load_program(PROGRAMS / "paper_ur10_line.yaml"))
+
+
+@pytest.fixture(scope="session")
+def paper(paper_plan):
+    """The paper case at the exports' default 125 Hz, with its exact velocities (a file's own
+    ``paper`` fixture, as the report tests', takes precedence)."""
+    r = at_rate(paper_plan, 125.0, velocities=True)
+    assert r.ok, r.failures
+    return r

@@ -6,32 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import PROGRAMS, at_rate
 from two_axes import planned
 
 from cobotplan.outputs.decimate import Bound, Reference, decimate, deviation
-from cobotplan.plan import plan_program
-from cobotplan.program import load_program
 
 # -- the decimation against brute force (the paper program at 125 Hz) ------------------------------------------
 
-
-PAPER = PROGRAMS / "paper_ur10_line.yaml"
-
-
-RATE = 125.0
-
-
-@pytest.fixture(scope="module")
-def paper_plan():
-    return plan_program(load_program(PAPER))
-
-
-@pytest.fixture(scope="module")
-def paper(paper_plan):
-    r = at_rate(paper_plan, RATE, velocities=True)
-    assert r.ok, r.failures
-    return r
 
 
 def test_greedy_knots_are_the_fewest_and_the_search_is_n_log_n(paper, paper_plan):

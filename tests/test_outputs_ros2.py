@@ -34,26 +34,12 @@ from cobotplan.outputs.ros2 import (
     ros2_trajectory,
     write_bag,
 )
-from cobotplan.plan import plan_program
-from cobotplan.program import load_program
 
 PROGRAMS = Path(__file__).resolve().parent.parent / "programs"
 PAPER = PROGRAMS / "paper_ur10_line.yaml"
 RATE = 125.0
 FLANGE_BOUND, JOINT_BOUND, CART_BOUND = 1e-4, 1e-3, 1e-4
 ARM = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
-
-
-@pytest.fixture(scope="module")
-def paper_plan():
-    return plan_program(load_program(PAPER))
-
-
-@pytest.fixture(scope="module")
-def paper(paper_plan):
-    r = at_rate(paper_plan, RATE, velocities=True)
-    assert r.ok, r.failures
-    return r
 
 
 @pytest.fixture(scope="module")

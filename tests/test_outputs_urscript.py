@@ -49,18 +49,6 @@ FLANGE_BOUND, JOINT_BOUND = 1e-4, 1e-3
 
 
 @pytest.fixture(scope="module")
-def paper_plan():
-    return plan_program(load_program(PAPER))
-
-
-@pytest.fixture(scope="module")
-def paper(paper_plan):
-    r = at_rate(paper_plan, RATE, velocities=True)
-    assert r.ok, r.failures
-    return r
-
-
-@pytest.fixture(scope="module")
 def export(paper, paper_plan):
     return urscript_export(paper.trajectory, paper.velocities, paper_plan.robot, PERIOD, "paper_ur10_line")
 
