@@ -24,6 +24,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import compileall  # noqa: E402
+import json  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
 import subprocess  # noqa: E402
@@ -108,14 +109,43 @@ def cobotplan(*args: str) -> list[str]:
     return [sys.executable, "-m", "cobotplan", *args]
 
 
+#: Run a command in process and print the modules it loaded beyond the interpreter's own.
+_LOADED = """
+import json, sys
+before = set(sys.modules)
+from cobotplan.cli import app
+try:
+    app(sys.argv[1:], standalone_mode=False)
+except SystemExit:
+    pass
+print(json.dumps(sorted(set(sys.modules) - before)))
+"""
+
+
+def dependency_imports(args: list[str]) -> str:
+    """A program that imports every third-party and standard module ``cobotplan ARGS`` loads
+    (pydantic's models and plugin loader, typer's parameter adapters, rich's console ...):
+    what the command's imports cost without any of cobotplan's own code or work."""
+    done = subprocess.run([sys.executable, "-c", _LOADED, *args], capture_output=True, text=True, check=True)
+    loaded = set(json.loads(done.stdout.splitlines()[-1]))
+    # A module whose package was not imported was loaded past the package's __init__ (cobotplan
+    # does that for scipy.linalg's LAPACK): importing it here would run that __init__, so it is left out.
+    names = sorted(n for n in loaded if not n.startswith(("cobotplan", "__main__"))
+                   and all(n[:i] in loaded for i in range(len(n)) if n[i] == "."))
+    return f"import importlib\nfor name in {names!r}:\n    try:\n        importlib.import_module(name)\n" \
+           "    except Exception:\n        pass\n"
+
+
 def startup(runs: int, scratch: Path) -> None:
     print("start-up: the paper case against a process that only imports the dependencies")
     yardstick = [sys.executable, "-c", IMPORTS]
-    a, b = paired(cobotplan("plan", str(PAPER), "-o", str(scratch / "paper.csv")), yardstick, runs)
-    report_pair("cobotplan plan programs/paper_ur10_line.yaml -o paper.csv", "imports only", a, b,
-                "  [target: <= 1.5x]")
-    a, b = paired(cobotplan("check", str(PAPER)), yardstick, runs)
-    report_pair("cobotplan check programs/paper_ur10_line.yaml", "imports only", a, b, "  [target: <= 1.5x]")
+    for args, label in ((["plan", str(PAPER), "-o", str(scratch / "paper.csv")],
+                         "cobotplan plan programs/paper_ur10_line.yaml -o paper.csv"),
+                        (["check", str(PAPER)], "cobotplan check programs/paper_ur10_line.yaml")):
+        a, b = paired(cobotplan(*args), yardstick, runs)
+        report_pair(label, "imports only", a, b, "  [target: <= 1.5x]")
+        a, b = paired(cobotplan(*args), [sys.executable, "-c", dependency_imports(args)], runs)
+        report_pair(label, "every dependency module it loads, none of cobotplan", a, b)
 
 
 def large_program(scratch: Path) -> Path:
