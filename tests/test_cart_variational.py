@@ -248,3 +248,68 @@ def test_two_axis_dispatch_and_initial_guesses_plan(short_twin):
         law = variational.solve(problem_for(program, robot, motions, guess))
         assert law.method == "variational"
         assert law.segments[0].positions.shape == (len(motions[0].times), 2)
+
+
+# -- L-BFGS-B on scipy's compiled routine ------------------------------------------------------------------
+
+
+def _scipy_lbfgsb(objective, x0, lower, upper, max_iterations, callback=None):
+    from scipy.optimize import minimize
+
+    r = minimize(objective, x0, jac=True, method="L-BFGS-B", bounds=list(zip(lower, upper)), callback=callback,
+                 options={"maxiter": max_iterations, "maxcor": variational.LBFGSB_MAXCOR,
+                          "ftol": variational.LBFGSB_FTOL, "gtol": variational.LBFGSB_GTOL})
+    return r.x, int(r.nit), bool(r.success), str(r.message)
+
+
+@pytest.mark.parametrize("n, max_iterations", [(1, 100), (7, 100), (60, 20000), (60, 5)])
+def test_lbfgsb_is_scipys_minimize_iterate_for_iterate(n, max_iterations):
+    """The driver of the compiled routine ends where scipy.optimize.minimize ends, bit for bit, with the same
+    iterations, verdict and message, and calls back the same iterates (a nonsmooth bounded problem, some
+    unknowns ending on their bounds; with 5 iterations it stops on the cap)."""
+    rng = np.random.default_rng(n)
+    target = rng.uniform(-1.0, 1.0, n)
+
+    def objective(x):
+        return float(np.sum((x - target) ** 4) + 0.1 * np.sum(np.abs(x))), 4 * (x - target) ** 3 + 0.1 * np.sign(x)
+
+    x0, lower, upper = rng.uniform(-1.0, 1.0, n), np.full(n, -0.5), np.full(n, 0.8)
+    seen_ours, seen_scipy = [], []
+    ours = variational.minimize_lbfgsb(objective, x0, lower, upper, max_iterations, seen_ours.append)
+    theirs = _scipy_lbfgsb(objective, x0, lower, upper, max_iterations, seen_scipy.append)
+    assert np.array_equal(ours[0], theirs[0]) and ours[1:] == theirs[1:]
+    assert len(seen_ours) == len(seen_scipy) == ours[1]
+    assert all(np.array_equal(a, b) for a, b in zip(seen_ours, seen_scipy))
+    assert np.any(ours[0] == upper) or np.any(ours[0] == lower) or n == 1
+
+
+def test_lbfgsb_falls_back_to_scipy_optimize(monkeypatch):
+    """Without the compiled routine (scipy laid out otherwise) the law is scipy.optimize.minimize's."""
+    objective = lambda x: (float(np.sum((x - 0.3) ** 2)), 2 * (x - 0.3))  # noqa: E731
+    expected = variational.minimize_lbfgsb(objective, np.zeros(4), np.full(4, -1.0), np.full(4, 0.2), 100)
+    monkeypatch.setattr(variational, "_setulb", lambda: None)
+    found = variational.minimize_lbfgsb(objective, np.zeros(4), np.full(4, -1.0), np.full(4, 0.2), 100)
+    assert np.array_equal(found[0], expected[0]) and found[1:] == expected[1:]
+    assert np.all(found[0] == 0.2)
+
+
+def test_paper_variational_law_is_scipys_and_leaves_scipy_optimize_unimported():
+    """On the paper's segment the law is scipy.optimize.minimize's, bit for bit; planning it in a fresh
+    process does not import scipy.optimize."""
+    import subprocess
+    import sys
+
+    program = load_program(PROGRAMS / "paper_ur10_line.yaml")
+    robot, motions = prepare(program)
+    problem = problem_for(program, robot, motions)
+    density, start = variational.setup(problem.segment(0))
+    ours = variational.variational_law(motions[0], density, start, problem.alpha, problem.rail)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(variational, "minimize_lbfgsb", _scipy_lbfgsb)
+        theirs = variational.variational_law(motions[0], density, start, problem.alpha, problem.rail)
+    assert np.array_equal(ours[0].positions, theirs[0].positions) and ours[1:] == theirs[1:]
+    code = ("import sys; from cobotplan.plan import plan_program; from cobotplan.program import load_program; "
+            f"p = plan_program(load_program({str(PROGRAMS / 'paper_ur10_line.yaml')!r}), 'variational'); "
+            "assert p.ok; print('scipy.optimize' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

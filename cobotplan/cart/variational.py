@@ -48,9 +48,9 @@ result, and the rows' measurement judges it (``linear`` may end in another one).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
@@ -61,6 +61,123 @@ from .region import BELOW, Blob, Region, region
 #: Extra radius [m] the density covers beyond r_C + margin, so that the soft optimum,
 #: which settles on the density's boundary, is strictly outside the cylinder.
 DENSITY_PAD = 1e-3
+#: L-BFGS-B's settings (scipy.optimize.minimize's options): corrections kept, the relative
+#: reduction of F and the projected gradient that end it, and its cap on evaluations of F.
+LBFGSB_MAXCOR = 20
+LBFGSB_FTOL = 1e-15
+LBFGSB_GTOL = 1e-12
+LBFGSB_MAXFUN = 15000
+#: L-BFGS-B's line-search steps per iteration (scipy's default).
+LBFGSB_MAXLS = 20
+#: The signature of the compiled L-BFGS-B routine that :func:`minimize_lbfgsb` drives.
+_SETULB = "setulb(m,x,l,u,nbd,f,g,factr,pgtol,wa,iwa,task,lsave,isave,dsave,maxls,ln_task)"
+#: Its task codes (scipy.optimize._lbfgsb_py), and the words of its messages.
+_FG, _NEW_X, _CONVERGENCE, _STOP = 3, 1, 4, 5
+_STATUS = {0: "START", 1: "NEW_X", 2: "RESTART", 3: "FG", 4: "CONVERGENCE", 5: "STOP", 6: "WARNING",
+           7: "ERROR", 8: "ABNORMAL"}
+_TASK = {401: "NORM OF PROJECTED GRADIENT <= PGTOL", 402: "RELATIVE REDUCTION OF F <= FACTR*EPSMCH",
+         501: "CPU EXCEEDING THE TIME LIMIT", 502: "TOTAL NO. OF F,G EVALUATIONS EXCEEDS LIMIT",
+         503: "PROJECTED GRADIENT IS SUFFICIENTLY SMALL", 504: "TOTAL NO. OF ITERATIONS REACHED LIMIT",
+         505: "CALLBACK REQUESTED HALT", 601: "ROUNDING ERRORS PREVENT PROGRESS", 602: "STP = STPMAX",
+         603: "STP = STPMIN", 604: "XTOL TEST SATISFIED"}
+
+
+@cache
+def _setulb():
+    """scipy's compiled L-BFGS-B routine, loaded on its own (None: not laid out as expected).
+
+    ``scipy.optimize`` costs about 0.3 s to import (linprog, scipy.fft and scipy.special come
+    with it) for this one routine, half of ``cobotplan compare``; its compiled module is loaded
+    alone, in a few milliseconds. Should scipy lay its files out otherwise or change the
+    routine's signature, :func:`minimize_lbfgsb` calls ``scipy.optimize.minimize`` instead.
+    """
+    import importlib.machinery
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    name = "scipy.optimize._lbfgsb"
+    module = sys.modules.get(name)
+    if module is None:
+        try:
+            import scipy
+
+            folder = Path(scipy.__file__).parent / "optimize"
+            path = next(folder / f"_lbfgsb{suffix}" for suffix in importlib.machinery.EXTENSION_SUFFIXES
+                        if (folder / f"_lbfgsb{suffix}").is_file())
+            loader = importlib.machinery.ExtensionFileLoader(name, str(path))
+            spec = importlib.util.spec_from_file_location(name, path, loader=loader)
+            assert spec is not None  # None only when no loader is given or found
+            module = importlib.util.module_from_spec(spec)
+            loader.exec_module(module)
+        except (ImportError, StopIteration, OSError):
+            return None
+    setulb = getattr(module, "setulb", None)
+    doc = (getattr(setulb, "__doc__", None) or "").replace(" ", "")
+    return setulb if doc.startswith(_SETULB) else None
+
+
+def minimize_lbfgsb(objective, x0: np.ndarray, lower: np.ndarray, upper: np.ndarray, max_iterations: int,
+                    callback=None) -> tuple[np.ndarray, int, bool, str]:
+    """L-BFGS-B from ``x0`` within the bounds ``lower`` <= x <= ``upper`` (finite, per unknown).
+
+    What ``scipy.optimize.minimize(objective, x0, jac=True, method="L-BFGS-B", ...)`` does with
+    the options :data:`LBFGSB_MAXCOR`, :data:`LBFGSB_FTOL`, :data:`LBFGSB_GTOL` and
+    ``maxiter=max_iterations``, iterate for iterate, on scipy's own compiled routine, without
+    importing ``scipy.optimize`` (see :func:`_setulb`; it is imported when that routine is not found).
+
+    Args:
+        objective: ``objective(x) -> (F, dF/dx)``.
+        callback: Called with a copy of each iterate.
+
+    Returns:
+        (x, iterations, converged, solver message).
+    """
+    x0 = np.asarray(x0, dtype=float).ravel()
+    lower = np.broadcast_to(np.asarray(lower, dtype=float), x0.shape)
+    upper = np.broadcast_to(np.asarray(upper, dtype=float), x0.shape)
+    options = {"maxiter": max_iterations, "maxcor": LBFGSB_MAXCOR, "ftol": LBFGSB_FTOL, "gtol": LBFGSB_GTOL,
+               "maxfun": LBFGSB_MAXFUN, "maxls": LBFGSB_MAXLS}
+    setulb = _setulb()
+    if setulb is None:
+        from scipy.optimize import minimize
+
+        result = minimize(objective, x0, jac=True, method="L-BFGS-B", bounds=list(zip(lower, upper)),
+                          callback=callback, options=options)
+        return result.x, int(result.nit), bool(result.success), str(result.message)
+    n, m = x0.size, LBFGSB_MAXCOR
+    x = np.clip(x0, lower, upper)
+    low, high = np.array(lower), np.array(upper)
+    nbd = np.full(n, 2, dtype=np.int32)  # 2: bounded below and above
+    f: np.ndarray | float = np.array(0.0)
+    g = np.zeros(n)
+    wa = np.zeros(2 * m * n + 5 * n + 11 * m * m + 8 * m)
+    iwa = np.zeros(3 * n, dtype=np.int32)
+    task, ln_task = np.zeros(2, dtype=np.int32), np.zeros(2, dtype=np.int32)
+    lsave, isave, dsave = np.zeros(4, dtype=np.int32), np.zeros(44, dtype=np.int32), np.zeros(29)
+    factr = LBFGSB_FTOL / np.finfo(float).eps
+    evaluated, evaluations, iterations = None, 0, 0
+    while True:
+        setulb(m, x, low, high, nbd, f, g, factr, LBFGSB_GTOL, wa, iwa, task, lsave, isave, dsave, LBFGSB_MAXLS,
+               ln_task)
+        if task[0] == _FG:  # F and its gradient at x
+            if evaluated is None or not np.array_equal(x, evaluated):
+                value, grad = objective(x.copy())
+                f, g = float(value), np.array(grad, dtype=float).ravel()
+                evaluated, evaluations = x.copy(), evaluations + 1
+        elif task[0] == _NEW_X:
+            iterations += 1
+            if callback is not None:
+                callback(x.copy())
+            if iterations >= max_iterations:
+                task[0], task[1] = _STOP, 504
+            elif evaluations > LBFGSB_MAXFUN:
+                task[0], task[1] = _STOP, 502
+        else:
+            break
+    converged = int(task[0]) == _CONVERGENCE
+    message = f"{_STATUS.get(int(task[0]), str(int(task[0])))}: {_TASK.get(int(task[1]), '')}"
+    return x, iterations, converged, message
 
 
 
@@ -199,11 +316,10 @@ def variational_law(motion: SegmentMotion, reg: Region, guess: np.ndarray, alpha
     cb = None if callback is None else (lambda xk: callback(np.concatenate(([x0], xk, [x1]))))
     if inner0.size == 0:
         return SegmentLaw(motion, x), 0, True, "no interior samples"
-    result = minimize(objective, inner0, jac=True, method="L-BFGS-B",
-                      bounds=[rail] * inner0.size, callback=cb,
-                      options={"maxiter": max_iterations, "maxcor": 20, "ftol": 1e-15, "gtol": 1e-12})
-    law = np.concatenate(([x0], result.x, [x1]))
-    return SegmentLaw(motion, law), int(result.nit), bool(result.success), str(result.message)
+    inner, iterations, converged, message = minimize_lbfgsb(objective, inner0, np.full(inner0.size, rail[0]),
+                                                            np.full(inner0.size, rail[1]), max_iterations, cb)
+    law = np.concatenate(([x0], inner, [x1]))
+    return SegmentLaw(motion, law), iterations, converged, message
 
 
 # -- two axes -------------------------------------------------------------------------------------
@@ -417,7 +533,6 @@ def planar_variational_law(motion: SegmentMotion, density: PlanarDensity, guess:
 
     inner0 = np.clip(x[1:-1], lo, hi).ravel()
     cb = None if callback is None else (lambda xk: callback(full(xk)))
-    bounds = [(float(lo[a]), float(hi[a])) for _ in range(len(x) - 2) for a in range(2)]
-    result = minimize(objective, inner0, jac=True, method="L-BFGS-B", bounds=bounds, callback=cb,
-                      options={"maxiter": max_iterations, "maxcor": 20, "ftol": 1e-15, "gtol": 1e-12})
-    return SegmentLaw(motion, full(result.x)), int(result.nit), bool(result.success), str(result.message)
+    inner, iterations, converged, message = minimize_lbfgsb(objective, inner0, np.tile(lo, len(x) - 2),
+                                                            np.tile(hi, len(x) - 2), max_iterations, cb)
+    return SegmentLaw(motion, full(inner)), iterations, converged, message
