@@ -51,6 +51,7 @@ region (clearance 0.14 m); larger ones (10) behave like 1 with a larger tracking
 from __future__ import annotations
 
 import math
+from functools import cache
 
 import numpy as np
 import pinocchio as pin
@@ -111,15 +112,23 @@ def damped_pinv(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     damping was applied. Finite for any finite ``jac``, singular or not."""
     u, s, vt = np.linalg.svd(jac, full_matrices=False)
     smin = float(s[-1]) if s.size else 0.0
-    lam2 = 0.0
-    if smin < DAMPING_THRESHOLD:
+    if smin < DAMPING_THRESHOLD:  # damped: λ² > 0, so s / (s² + λ²) is 0 where s is
         lam2 = DAMPING_MAX**2 * (1.0 - (smin / DAMPING_THRESHOLD) ** 2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        gain = np.where(s > 0.0, s / (s * s + lam2), 0.0) if lam2 > 0.0 else np.where(s > 1e-12, 1.0 / s, 0.0)
+        gain = s / (s * s + lam2)
+    else:  # every s >= DAMPING_THRESHOLD > 0
+        lam2 = 0.0
+        gain = 1.0 / s
     pinv = (vt.T * gain) @ u.T
     kept = vt.T * (gain * s)  # J⁺J = V diag(s·gain) Vᵀ
-    projector = np.eye(jac.shape[1]) - kept @ vt
+    projector = _eye(jac.shape[1]) - kept @ vt
     return pinv, projector, lam2 > 0.0
+
+
+@cache
+def _eye(n: int) -> np.ndarray:
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
 
 
 def desired_poses(motion: SegmentMotion, substeps: int) -> tuple[np.ndarray, list[pin.SE3]]:
@@ -186,26 +195,33 @@ def redundant_segment(robot: Robot, motion: SegmentMotion, travel) -> SegmentLaw
     rows = np.empty((n, model.nq))
     q = np.array(motion.q_start, dtype=float)
     rows[0] = q
-    worst, steps, damped = 0.0, 0, 0
+    steps, damped = 0, 0
+    mid, span2 = 0.5 * (q_min + q_max), (q_max - q_min) ** 2  # of objective_gradient
+    lo_k, hi_k = lo.tolist(), hi.tolist()
 
     def flange(q_now: np.ndarray) -> pin.SE3:
         pin.computeJointJacobians(model, data, q_now)
         return pin.updateFramePlacement(model, data, fid)
 
-    worst = float(np.linalg.norm(pin.log6(flange(q).actInv(targets[0])).vector))
-    for i in range(len(times) - 1):
-        h = float(times[i + 1] - times[i])
-        offset = flange(q).actInv(targets[i])  # desired pose seen from the flange
-        err = pin.log6(offset).vector
+    # One placement (and Jacobian, kept in ``data``) per configuration: the pose reached by a step
+    # gives both the recorded error and the next step's task.
+    offset = flange(q).actInv(targets[0])  # desired pose seen from the flange
+    err = pin.log6(offset).vector
+    worst = math.sqrt(float(err @ err))
+    for i, h in enumerate(np.diff(times).tolist()):
         jac = pin.getFrameJacobian(model, data, fid, local)
         twist = offset.act(pin.log6(targets[i].actInv(targets[i + 1]))).vector / h
         task = twist + K_TASK * err
         pinv, projector, was_damped = damped_pinv(jac)
-        gradient = K_NULL * objective_gradient(q, q_min, q_max)
+        gradient = K_NULL * (-(q - mid) / span2)  # objective_gradient(q, q_min, q_max)
         dq = pinv @ task + projector @ gradient
         nxt = q + h * dq
-        held = np.zeros(k, dtype=bool)
+        held = None
         while True:
+            cart_next = nxt[:k].tolist()
+            if held is None and all(a <= c <= b for a, c, b in zip(lo_k, cart_next, hi_k)):
+                break  # every axis in its travel (NaN is not)
+            held = np.zeros(k, dtype=bool) if held is None else held
             leaving = ~held & ~((lo <= nxt[:k]) & (nxt[:k] <= hi))  # NaN counts as leaving
             if not leaving.any():
                 break
@@ -223,16 +239,15 @@ def redundant_segment(robot: Robot, motion: SegmentMotion, travel) -> SegmentLaw
             nxt[:k][held] = np.minimum(np.maximum(q[:k][held], lo[held]), hi[held])
             nxt[free] += h * sub
         step = float(np.max(np.abs(nxt - q)))
-        if step > MAX_STEP:
-            nxt = q + (nxt - q) * (MAX_STEP / step)
-        if np.all(np.isfinite(nxt)):  # always, for finite input; never propagate a NaN
-            q = nxt
+        if math.isfinite(step):  # always, for finite input; never propagate a NaN
+            q = nxt if step <= MAX_STEP else q + (nxt - q) * (MAX_STEP / step)  # bigger steps scaled down
         steps += 1
         damped += int(was_damped)
+        offset = flange(q).actInv(targets[i + 1])
+        err = pin.log6(offset).vector
         if (i + 1) % SUBSTEPS == 0:
-            j = (i + 1) // SUBSTEPS
-            rows[j] = q
-            worst = max(worst, float(np.linalg.norm(pin.log6(flange(q).actInv(targets[i + 1])).vector)))
+            rows[(i + 1) // SUBSTEPS] = q
+            worst = max(worst, math.sqrt(float(err @ err)))
     cart = rows[:, 0].copy() if k == 1 else rows[:, :k].copy()
     return SegmentLaw(motion, cart, arm=rows[:, k:].copy(), arm_error=worst,
                       note=f"eq. (11) with K_NULL = {K_NULL:g}, K_TASK = {K_TASK:g} 1/s, {SUBSTEPS} substep(s); "
