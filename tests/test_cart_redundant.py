@@ -122,3 +122,58 @@ def test_redundant_one_axis_travel_forms_agree():
     b = redundant_segment(robot, motions[0], program.cart.travel)
     np.testing.assert_array_equal(a.positions, b.positions)
     np.testing.assert_array_equal(a.arm, b.arm)
+
+
+def _reference_rows(robot, motion, travel):
+    """Eq. (11) written out as the module docstring states it, step by step (explicit Euler at the motion's
+    samples; the damped pseudo-inverse as Jᵀ(JJᵀ + λ²I)⁻¹, λ² from the smallest singular value; steps
+    scaled to MAX_STEP; no axis held: the travel here is never reached)."""
+    from cobotplan.cart import redundant as r
+
+    model = robot.model7
+    data = model.createData()
+    fid = model.getFrameId(robot.flange)
+    q_min, q_max = r.joint_ranges(travel)
+    poses = motion.poses()
+    q = np.array(motion.q_start, dtype=float)
+    rows = [q]
+    for i in range(len(poses) - 1):
+        h = motion.times[i + 1] - motion.times[i]
+        jac = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL)
+        pin.framesForwardKinematics(model, data, q)
+        offset = data.oMf[fid].actInv(poses[i])
+        twist = offset.act(pin.log6(poses[i].actInv(poses[i + 1]))).vector / h
+        task = twist + r.K_TASK * pin.log6(offset).vector
+        smin = np.linalg.svd(jac, compute_uv=False)[-1]
+        lam2 = r.DAMPING_MAX ** 2 * (1 - (smin / r.DAMPING_THRESHOLD) ** 2) if smin < r.DAMPING_THRESHOLD else 0.0
+        pinv = jac.T @ np.linalg.inv(jac @ jac.T + lam2 * np.eye(6))
+        grad = -(q - 0.5 * (q_min + q_max)) / (q_max - q_min) ** 2
+        dq = h * (pinv @ task + r.K_NULL * (np.eye(len(q)) - pinv @ jac) @ grad)
+        q = q + dq * min(1.0, r.MAX_STEP / np.max(np.abs(dq)))
+        rows.append(q)
+    return np.array(rows)
+
+
+def _singular_start(robot):
+    """A 4 s line from a stretched elbow with wrist 2 at 0 (damped steps)."""
+    from cobotplan.motion import segment_motion
+
+    qa = np.array([0.5, 0.3, -1.0, 0.0, -1.0, 0.0, 0.0])
+    qb = np.array([0.6, 0.5, -0.9, 0.3, -1.2, 0.4, 0.2])
+    pa, pb = robot.flange_in_world(qa), robot.flange_in_world(qb)
+    return segment_motion(1, "A", "B", qa, qb, pa, pb, "line", None, "quintic", 0.0, 4.0, 0.02)
+
+
+@pytest.mark.parametrize("name", ["ur3_line.yaml", "ur5_fast_pass.yaml", "singular start"])
+def test_redundant_rows_are_eq11_written_out(name):
+    """The scheme's rows are those of eq. (11) integrated independently, to rounding (1e-12)."""
+    program = load_program(PROGRAMS / (name if name.endswith(".yaml") else "paper_ur10_line.yaml"))
+    robot, motions = prepare(program)
+    motions = motions[:2] if name.endswith(".yaml") else [_singular_start(robot)]
+    travel = ((-10.0, 10.0),)  # never reached: no axis is held
+    for motion in motions:
+        law = redundant_segment(robot, motion, travel)
+        expected = _reference_rows(robot, motion, travel)
+        np.testing.assert_allclose(np.column_stack([law.positions, law.arm]), expected, rtol=0, atol=1e-12)
+    if not name.endswith(".yaml"):
+        assert int(law.note.split("; ")[-1].split()[0]) > 0  # damped steps were taken
