@@ -51,7 +51,6 @@ region (clearance 0.14 m); larger ones (10) behave like 1 with a larger tracking
 from __future__ import annotations
 
 import math
-from functools import cache
 
 import numpy as np
 import pinocchio as pin
@@ -107,28 +106,32 @@ def objective_gradient(q: np.ndarray, q_min: np.ndarray = Q_MIN, q_max: np.ndarr
     return -(np.asarray(q, dtype=float) - 0.5 * (q_min + q_max)) / (q_max - q_min) ** 2
 
 
+def _damped_svd(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """J's thin SVD U, σ, Vᵀ, the gains of its damped pseudo-inverse J⁺ = V diag(gain) Uᵀ, gain =
+    σ / (σ² + λ²) (1 / σ undamped), and whether it is damped (λ > 0: σ_min < DAMPING_THRESHOLD)."""
+    u, s, vt = np.linalg.svd(jac, full_matrices=False)
+    smin = float(s[-1]) if s.size else 0.0
+    if smin < DAMPING_THRESHOLD:  # damped: λ² > 0, so σ / (σ² + λ²) is 0 where σ is
+        lam2 = DAMPING_MAX**2 * (1.0 - (smin / DAMPING_THRESHOLD) ** 2)
+        return u, s, vt, s / (s * s + lam2), True
+    return u, s, vt, 1.0 / s, False  # every σ >= DAMPING_THRESHOLD > 0
+
+
 def damped_pinv(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     """Damped pseudo-inverse J⁺ (n x m), the null-space projector I - J⁺J (n x n), and whether
     damping was applied. Finite for any finite ``jac``, singular or not."""
-    u, s, vt = np.linalg.svd(jac, full_matrices=False)
-    smin = float(s[-1]) if s.size else 0.0
-    if smin < DAMPING_THRESHOLD:  # damped: λ² > 0, so s / (s² + λ²) is 0 where s is
-        lam2 = DAMPING_MAX**2 * (1.0 - (smin / DAMPING_THRESHOLD) ** 2)
-        gain = s / (s * s + lam2)
-    else:  # every s >= DAMPING_THRESHOLD > 0
-        lam2 = 0.0
-        gain = 1.0 / s
+    u, s, vt, gain, damped = _damped_svd(jac)
     pinv = (vt.T * gain) @ u.T
-    kept = vt.T * (gain * s)  # J⁺J = V diag(s·gain) Vᵀ
-    projector = _eye(jac.shape[1]) - kept @ vt
-    return pinv, projector, lam2 > 0.0
+    kept = vt.T * (gain * s)  # J⁺J = V diag(σ·gain) Vᵀ
+    return pinv, np.eye(jac.shape[1]) - kept @ vt, damped
 
 
-@cache
-def _eye(n: int) -> np.ndarray:
-    eye = np.eye(n)
-    eye.flags.writeable = False
-    return eye
+def damped_step(jac: np.ndarray, task: np.ndarray, gradient: np.ndarray) -> tuple[np.ndarray, bool]:
+    """J⁺ task + (I - J⁺J) gradient, eq. (11)'s joint velocity (n,), with the J⁺ of :func:`damped_pinv`
+    applied to the vectors (V (diag(gain) Uᵀ task - diag(gain σ) Vᵀ gradient) + gradient), and whether
+    damping was applied."""
+    u, s, vt, gain, damped = _damped_svd(jac)
+    return vt.T @ (gain * (task @ u) - (gain * s) * (vt @ gradient)) + gradient, damped
 
 
 def desired_poses(motion: SegmentMotion, substeps: int) -> tuple[np.ndarray, list[pin.SE3]]:
@@ -212,9 +215,8 @@ def redundant_segment(robot: Robot, motion: SegmentMotion, travel) -> SegmentLaw
         jac = pin.getFrameJacobian(model, data, fid, local)
         twist = offset.act(pin.log6(targets[i].actInv(targets[i + 1]))).vector / h
         task = twist + K_TASK * err
-        pinv, projector, was_damped = damped_pinv(jac)
         gradient = K_NULL * (-(q - mid) / span2)  # objective_gradient(q, q_min, q_max)
-        dq = pinv @ task + projector @ gradient
+        dq, was_damped = damped_step(jac, task, gradient)
         nxt = q + h * dq
         held = None
         while True:
@@ -230,15 +232,13 @@ def redundant_segment(robot: Robot, motion: SegmentMotion, travel) -> SegmentLaw
             over = np.where(leaving, np.nan_to_num(np.maximum(lo - nxt[:k], nxt[:k] - hi), nan=np.inf), -np.inf)
             held[int(np.argmax(over))] = True
             free = np.concatenate((~held, np.ones(6, dtype=bool)))
-            sub_pinv, sub_projector, sub_damped = damped_pinv(jac[:, free])
+            # redundancy left: eq. (11) on the joints that move; else the arm's J⁺ alone
+            sub, sub_damped = damped_step(jac[:, free], task, gradient[free] if free.sum() > 6 else np.zeros(6))
             was_damped = was_damped or sub_damped
-            sub = sub_pinv @ task
-            if free.sum() > 6:  # redundancy left: eq. (11) on the joints that move
-                sub = sub + sub_projector @ gradient[free]
             nxt = q.copy()
             nxt[:k][held] = np.minimum(np.maximum(q[:k][held], lo[held]), hi[held])
             nxt[free] += h * sub
-        step = float(np.max(np.abs(nxt - q)))
+        step = float(np.abs(nxt - q).max())
         if math.isfinite(step):  # always, for finite input; never propagate a NaN
             q = nxt if step <= MAX_STEP else q + (nxt - q) * (MAX_STEP / step)  # bigger steps scaled down
         steps += 1
