@@ -1,7 +1,8 @@
 """Side-by-side comparison of the cart-law methods on one program (paper §4, Figs. 5-8).
 
-:func:`compare_program` plans the program once per method with
-:func:`~cobotplan.plan.plan_program` (no planning is re-implemented here) and
+:func:`compare_program` prepares the program once (its robot and sampled motions,
+:func:`~cobotplan.plan.prepare`), plans it per method with :func:`~cobotplan.plan.plan_prepared`
+(no planning is re-implemented here) and
 measures each method's produced rows against the paper's three requirements
 (§2.3): the flange on the taught path, the taught joints at every waypoint, and
 the flange outside the cylinder of radius r_C around joint 1's axis.
@@ -27,7 +28,7 @@ from typing import TYPE_CHECKING
 
 from .bounds import WAYPOINT_TOLERANCE
 from .errors import InputError, InputProblem
-from .plan import METHODS, Plan, plan_program
+from .plan import METHODS, Plan, plan_prepared, prepare
 from .program import Program
 
 if TYPE_CHECKING:  # rich is imported where the table is made
@@ -215,7 +216,8 @@ def compare_program(program: Program | str | Path, methods=DEFAULT_METHODS) -> C
     started = time.perf_counter()
     radius = float(program.singularity.radius)
     limits = program.cart.velocity_limits
-    results = tuple(measure_plan(plan_program(program, m), radius, limits) for m in methods)
+    robot, motions = prepare(program)  # the same robot and samples for every method
+    results = tuple(measure_plan(plan_prepared(program, robot, motions, m), radius, limits) for m in methods)
     return Comparison(program, radius, results, time.perf_counter() - started)
 
 

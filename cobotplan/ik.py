@@ -107,11 +107,6 @@ ANALYTIC_MAX_STEP = 0.5
 ANALYTIC_CHUNK = 50_000
 #: Pose error [m or rad] above which an analytic row is not trusted.
 ANALYTIC_POSE_TOLERANCE = 1e-9
-#: Rows past a stretch out of the closed form's reach that CLIK goes on tracking before the closed
-#: form takes over again: at the reach hole's edge two of the shoulder's solutions meet, CLIK's rows
-#: are still off the pose and may pass from one solution to the other; a few rows on they are exact
-#: and on one of them, which the closed form then follows.
-CLIK_RESUME_ROWS = 16
 
 
 def solve(robot: Robot, targets: np.ndarray, q_start: np.ndarray) -> IKResult:
@@ -121,9 +116,9 @@ def solve(robot: Robot, targets: np.ndarray, q_start: np.ndarray) -> IKResult:
     kinematics, on every row whose pose it reaches; its rows are checked against the
     targets. A stretch of poses it cannot reach (the flange inside the shoulder's reach
     hole or beyond the arm's reach) is crossed by :func:`clik` from the last closed-form
-    row, and the closed form takes over again :data:`CLIK_RESUME_ROWS` rows after the first
-    reachable pose after it (the nearest of its solutions to CLIK's row there). Any other
-    doubt (a large step, a pose error) sends the rest of the segment to :func:`clik`. Long segments are tracked in
+    row, and the closed form takes over again at the first reachable pose after it (the
+    nearest of its solutions to CLIK's row there). Any other doubt (a large step, a pose
+    error) sends the rest of the segment to :func:`clik`. Long segments are tracked in
     chunks of :data:`ANALYTIC_CHUNK` poses (each starting at the previous chunk's last
     row), which bounds the memory of the 8-branch solutions.
     """
@@ -165,7 +160,6 @@ def solve(robot: Robot, targets: np.ndarray, q_start: np.ndarray) -> IKResult:
             reach = np.isfinite(analytic.solve(ahead)).all(axis=2).any(axis=1)
             last = k + (int(np.argmax(reach)) if reach.any() else len(ahead))  # last row out of reach
             last += 1 if last < n - 1 else 0  # ... and the first one back in reach
-            last = min(n - 1, last + CLIK_RESUME_ROWS)
         else:  # a step or pose error the closed form cannot vouch for: CLIK from here to the end
             last = n - 1
         stretch = clik(robot, targets[k:last + 1], q[k])

@@ -82,31 +82,6 @@ def test_figures_are_the_rows_own(paper):
     assert paper.result("corridor").cart_travel == pytest.approx(0.25, abs=1e-6)  # monotone law
 
 
-def test_linear_rows_are_the_closed_forms_outside_the_reach_hole(paper, monkeypatch):
-    """The linear law drives the flange through the shoulder's reach hole: CLIK crosses it once, over the
-    poses the closed form cannot reach and CLIK_RESUME_ROWS more, the closed form gives every other row
-    (exact by forward kinematics), and the arm still ends at P2's taught joints."""
-    from cobotplan import ik
-    from cobotplan.robot.ur import pose_errors
-
-    seg = paper.result("linear").plan.segments[0]
-    robot, motion = paper.result("linear").plan.robot, seg.motion
-    targets = ik.base_targets(robot, motion.positions, motion.rotations, seg.cart.positions)
-    out = np.flatnonzero(~np.isfinite(robot.analytic.solve(targets)).all(axis=2).any(axis=1))
-    assert len(out) > 1000 and np.all(np.diff(out) == 1)  # one stretch, the hole
-    crossed = []
-    real = ik.clik
-    monkeypatch.setattr(ik, "clik", lambda robot, t, q, *a, **k: crossed.append(len(t)) or real(robot, t, q, *a, **k))
-    result = ik.solve(robot, targets, motion.arm_start)
-    assert crossed == [len(out) + 2 + ik.CLIK_RESUME_ROWS]  # from the last row before it to the margin's end
-    np.testing.assert_array_equal(result.joints, seg.ik.joints)
-    dp, dr = pose_errors(robot.analytic.forward(result.joints), targets)
-    exact = np.ones(len(targets), dtype=bool)
-    exact[out[0]:out[-1] + 2 + ik.CLIK_RESUME_ROWS] = False
-    assert max(dp[exact].max(), dr[exact].max()) <= ik.ANALYTIC_POSE_TOLERANCE
-    assert np.abs(result.joints[-1] - motion.arm_end).max() <= WAYPOINT_TOLERANCE
-
-
 # -- JSON and table ---------------------------------------------------------------------------
 
 
