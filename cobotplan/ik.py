@@ -8,6 +8,7 @@ damped least squares near singular configurations. It works for any arm.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -77,7 +78,7 @@ def clik(robot: Robot, targets: np.ndarray, q_start: np.ndarray, max_iterations:
         for _ in range(max_iterations):
             pin.computeJointJacobians(m, d, q)
             err = pin.log6(pin.updateFramePlacement(m, d, fid).actInv(target)).vector
-            last, err_norm = err_norm, float(np.linalg.norm(err))
+            last, err_norm = err_norm, math.sqrt(err.dot(err))  # np.linalg.norm(err), without its checks
             if err_norm < CLIK_TOLERANCE:
                 break
             if err_norm > CLIK_STALL * last:  # stalled: the pose is out of reach
@@ -91,7 +92,7 @@ def clik(robot: Robot, targets: np.ndarray, q_start: np.ndarray, max_iterations:
                 dq = jac.T @ np.linalg.solve(jac @ jac.T + lam2 * eye, err)
             else:
                 dq = np.linalg.solve(jac, err)
-            step = float(np.max(np.abs(dq)))
+            step = float(np.abs(dq).max())
             if step > MAX_NEWTON_STEP:
                 dq *= MAX_NEWTON_STEP / step
             q = q + dq
