@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from . import linalg
 from .robot import Robot
 from .robot.model import base_targets
 
@@ -85,13 +86,13 @@ def clik(robot: Robot, targets: np.ndarray, q_start: np.ndarray, max_iterations:
                 break
             total += 1
             jac = pin.getFrameJacobian(m, d, fid, local)
-            w = abs(np.linalg.det(jac))
+            w = abs(linalg.det(jac))
             if w < DAMPING_THRESHOLD:
                 lam2 = DAMPING_MAX**2 * (1.0 - (w / DAMPING_THRESHOLD) ** 2)
                 damped += 1
-                dq = jac.T @ np.linalg.solve(jac @ jac.T + lam2 * eye, err)
+                dq = jac.T @ linalg.solve(jac @ jac.T + lam2 * eye, err)
             else:
-                dq = np.linalg.solve(jac, err)
+                dq = linalg.solve(jac, err)
             step = float(np.abs(dq).max())
             if step > MAX_NEWTON_STEP:
                 dq *= MAX_NEWTON_STEP / step

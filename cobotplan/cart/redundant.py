@@ -55,6 +55,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from .. import linalg
 from ..motion import SegmentMotion
 from ..robot import Robot
 from .problem import CartLaw, CartProblem, SegmentLaw, segment_by_segment
@@ -109,7 +110,7 @@ def objective_gradient(q: np.ndarray, q_min: np.ndarray = Q_MIN, q_max: np.ndarr
 def _damped_svd(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
     """J's thin SVD U, σ, Vᵀ, the gains of its damped pseudo-inverse J⁺ = V diag(gain) Uᵀ, gain =
     σ / (σ² + λ²) (1 / σ undamped), and whether it is damped (λ > 0: σ_min < DAMPING_THRESHOLD)."""
-    u, s, vt = np.linalg.svd(jac, full_matrices=False)
+    u, s, vt = linalg.svd(jac)  # numpy.linalg.svd(jac, full_matrices=False)
     smin = float(s[-1]) if s.size else 0.0
     if smin < DAMPING_THRESHOLD:  # damped: λ² > 0, so σ / (σ² + λ²) is 0 where σ is
         lam2 = DAMPING_MAX**2 * (1.0 - (smin / DAMPING_THRESHOLD) ** 2)

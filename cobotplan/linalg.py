@@ -1,0 +1,54 @@
+"""numpy.linalg's det, solve and thin SVD of one small float64 matrix, at LAPACK's own cost.
+
+``numpy.linalg.det``, ``solve`` and ``svd`` check and convert their input and set up an error
+state on every call, which costs more than LAPACK's work on the 6x6 or 6x7 Jacobians that
+CLIK (:mod:`cobotplan.ik`) and the redundant scheme (:mod:`cobotplan.cart.redundant`) factor
+once per Newton step or sample, thousands of times a segment. These functions call the
+compiled routines those functions call (numpy's LAPACK gufuncs), so their results are the
+same bit for bit; should numpy lay them out otherwise, the public functions are used.
+
+For finite input only (which is what those callers pass): where numpy.linalg raises
+``LinAlgError`` (a singular matrix, an SVD that does not converge) these give inf or NaN.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+_DET: Any = None
+_SOLVE1: Any = None
+_SVD: Any = None
+try:  # the gufuncs numpy.linalg.det / solve (one right-hand side) / svd (thin) call
+    from numpy.linalg import _umath_linalg
+
+    _DET, _SOLVE1, _SVD = _umath_linalg.det, _umath_linalg.solve1, _umath_linalg.svd_s
+except (ImportError, AttributeError):  # another numpy layout: the public functions
+    pass
+
+__all__ = ["det", "solve", "svd"]
+
+
+def det(a: np.ndarray) -> float:
+    """The determinant of the float64 (n, n) matrix ``a`` (``numpy.linalg.det``)."""
+    if _DET is None:
+        return float(np.linalg.det(a))
+    return float(_DET(a, signature="d->d"))
+
+
+def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with a x = b for the float64 (n, n) matrix ``a`` and vector ``b`` (n,) (``numpy.linalg.solve``)."""
+    if _SOLVE1 is None:
+        return np.linalg.solve(a, b)
+    return _SOLVE1(a, b, signature="dd->d")
+
+
+def svd(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """U, σ (descending), Vᵀ of the float64 (m, n) matrix ``a``, thin (``numpy.linalg.svd(a,
+    full_matrices=False)``)."""
+    if _SVD is None:
+        u, s, vt = np.linalg.svd(a, full_matrices=False)
+        return u, s, vt
+    u, s, vt = _SVD(a, signature="d->ddd")
+    return u, s, vt

@@ -1,0 +1,36 @@
+"""cobotplan.linalg: numpy.linalg's det, solve and thin SVD at LAPACK's cost, bit for bit numpy.linalg's own
+results, on the matrices its callers pass (6x6 and 6x7 Jacobians, C- or Fortran-ordered, column subsets) and
+through the public functions when numpy's gufuncs are not found."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cobotplan import linalg
+
+
+def _matrices(rng, shape):
+    a = rng.normal(size=shape)
+    wide = rng.normal(size=(shape[0], shape[1] + 2))
+    return [a, np.asfortranarray(a), wide[:, [0, 2, 3, 4, 5, 7][:shape[1]]]]  # C, Fortran, a strided subset
+
+
+@pytest.mark.parametrize("public", [False, True])
+def test_det_solve_svd_are_numpys_bit_for_bit(public, monkeypatch):
+    if public:  # numpy laid out otherwise: the public functions
+        for name in ("_DET", "_SOLVE1", "_SVD"):
+            monkeypatch.setattr(linalg, name, None)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        for a in _matrices(rng, (6, 6)):
+            b = rng.normal(size=6)
+            assert linalg.det(a) == float(np.linalg.det(a))
+            assert np.array_equal(linalg.solve(a, b), np.linalg.solve(a, b))
+        for a in _matrices(rng, (6, 7)) + _matrices(rng, (6, 6)):
+            for got, expected in zip(linalg.svd(a), np.linalg.svd(a, full_matrices=False)):
+                assert got.shape == expected.shape and np.array_equal(got, expected)
+    u, s, vt = linalg.svd(np.diag([3.0, 2.0, 1.0]))
+    assert np.array_equal(s, [3.0, 2.0, 1.0]) and np.allclose(u @ np.diag(s) @ vt, np.diag([3.0, 2.0, 1.0]))
+    assert linalg.det(np.diag([2.0, 3.0])) == pytest.approx(6.0)
+    assert np.allclose(linalg.solve(np.diag([2.0, 4.0]), np.array([1.0, 1.0])), [0.5, 0.25])
