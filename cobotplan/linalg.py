@@ -9,6 +9,9 @@ same bit for bit; should numpy lay them out otherwise, the public functions are 
 
 For finite input only (which is what those callers pass): where numpy.linalg raises
 ``LinAlgError`` (a singular matrix, an SVD that does not converge) these give inf or NaN.
+
+:func:`scipy_compiled` loads one of scipy's compiled modules without the Python package around
+it, whose import can cost tenths of a second (``scipy.optimize`` for L-BFGS-B's routine).
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ try:  # the gufuncs numpy.linalg.det / solve (one right-hand side) / svd (thin) 
 except (ImportError, AttributeError):  # another numpy layout: the public functions
     pass
 
-__all__ = ["det", "solve", "svd"]
+__all__ = ["det", "scipy_compiled", "solve", "svd"]
 
 
 def det(a: np.ndarray) -> float:
@@ -52,3 +55,32 @@ def svd(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return u, s, vt
     u, s, vt = _SVD(a, signature="d->ddd")
     return u, s, vt
+
+
+def scipy_compiled(package: str, stem: str):
+    """scipy's compiled module ``scipy.<package>.<stem>`` (e.g. ``"optimize", "_lbfgsb"``), loaded on
+    its own: ``scipy.<package>`` is not imported. None when scipy lays its files out otherwise."""
+    import importlib.machinery
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    name = f"scipy.{package}.{stem}"
+    module = sys.modules.get(name)
+    if module is not None:
+        return module
+    try:
+        import scipy
+
+        folder = Path(scipy.__file__).parent / package
+        path = next(folder / f"{stem}{suffix}" for suffix in importlib.machinery.EXTENSION_SUFFIXES
+                    if (folder / f"{stem}{suffix}").is_file())
+        loader = importlib.machinery.ExtensionFileLoader(name, str(path))
+        spec = importlib.util.spec_from_file_location(name, path, loader=loader)
+        if spec is None:
+            return None
+        module = importlib.util.module_from_spec(spec)
+        loader.exec_module(module)
+    except (ImportError, StopIteration, OSError):
+        return None
+    return module

@@ -34,3 +34,18 @@ def test_det_solve_svd_are_numpys_bit_for_bit(public, monkeypatch):
     assert np.array_equal(s, [3.0, 2.0, 1.0]) and np.allclose(u @ np.diag(s) @ vt, np.diag([3.0, 2.0, 1.0]))
     assert linalg.det(np.diag([2.0, 3.0])) == pytest.approx(6.0)
     assert np.allclose(linalg.solve(np.diag([2.0, 4.0]), np.array([1.0, 1.0])), [0.5, 0.25])
+
+
+def test_scipy_compiled_loads_one_module_without_its_package():
+    """The compiled module is scipy's own (the one its package would import); a name scipy has not is None.
+    In a fresh process scipy.optimize stays unimported."""
+    import subprocess
+    import sys
+
+    assert linalg.scipy_compiled("optimize", "_no_such_module") is None
+    assert linalg.scipy_compiled("no_such_package", "_lbfgsb") is None
+    code = ("import sys; from cobotplan.linalg import scipy_compiled; m = scipy_compiled('optimize', '_lbfgsb'); "
+            "print(hasattr(m, 'setulb'), 'scipy.optimize' in sys.modules, scipy_compiled('optimize', '_lbfgsb') is m); "
+            "import scipy.optimize._lbfgsb as public; print(public is m)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["True", "False", "True", "True"]

@@ -88,31 +88,13 @@ def _setulb():
 
     ``scipy.optimize`` costs about 0.3 s to import (linprog, scipy.fft and scipy.special come
     with it) for this one routine, half of ``cobotplan compare``; its compiled module is loaded
-    alone, in a few milliseconds. Should scipy lay its files out otherwise or change the
-    routine's signature, :func:`minimize_lbfgsb` calls ``scipy.optimize.minimize`` instead.
+    alone (:func:`cobotplan.linalg.scipy_compiled`), in a few milliseconds. Should scipy lay its
+    files out otherwise or change the routine's signature, :func:`minimize_lbfgsb` calls
+    ``scipy.optimize.minimize`` instead.
     """
-    import importlib.machinery
-    import importlib.util
-    import sys
-    from pathlib import Path
+    from ..linalg import scipy_compiled
 
-    name = "scipy.optimize._lbfgsb"
-    module = sys.modules.get(name)
-    if module is None:
-        try:
-            import scipy
-
-            folder = Path(scipy.__file__).parent / "optimize"
-            path = next(folder / f"_lbfgsb{suffix}" for suffix in importlib.machinery.EXTENSION_SUFFIXES
-                        if (folder / f"_lbfgsb{suffix}").is_file())
-            loader = importlib.machinery.ExtensionFileLoader(name, str(path))
-            spec = importlib.util.spec_from_file_location(name, path, loader=loader)
-            assert spec is not None  # None only when no loader is given or found
-            module = importlib.util.module_from_spec(spec)
-            loader.exec_module(module)
-        except (ImportError, StopIteration, OSError):
-            return None
-    setulb = getattr(module, "setulb", None)
+    setulb = getattr(scipy_compiled("optimize", "_lbfgsb"), "setulb", None)
     doc = (getattr(setulb, "__doc__", None) or "").replace(" ", "")
     return setulb if doc.startswith(_SETULB) else None
 
