@@ -8,12 +8,14 @@ damped least squares near singular configurations. It works for any arm.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
+from . import linalg
 from .robot import Robot
 from .robot.model import base_targets
 
@@ -77,21 +79,21 @@ def clik(robot: Robot, targets: np.ndarray, q_start: np.ndarray, max_iterations:
         for _ in range(max_iterations):
             pin.computeJointJacobians(m, d, q)
             err = pin.log6(pin.updateFramePlacement(m, d, fid).actInv(target)).vector
-            last, err_norm = err_norm, float(np.linalg.norm(err))
+            last, err_norm = err_norm, math.sqrt(err.dot(err))  # np.linalg.norm(err), without its checks
             if err_norm < CLIK_TOLERANCE:
                 break
             if err_norm > CLIK_STALL * last:  # stalled: the pose is out of reach
                 break
             total += 1
             jac = pin.getFrameJacobian(m, d, fid, local)
-            w = abs(np.linalg.det(jac))
+            w = abs(linalg.det(jac))
             if w < DAMPING_THRESHOLD:
                 lam2 = DAMPING_MAX**2 * (1.0 - (w / DAMPING_THRESHOLD) ** 2)
                 damped += 1
-                dq = jac.T @ np.linalg.solve(jac @ jac.T + lam2 * eye, err)
+                dq = jac.T @ linalg.solve(jac @ jac.T + lam2 * eye, err)
             else:
-                dq = np.linalg.solve(jac, err)
-            step = float(np.max(np.abs(dq)))
+                dq = linalg.solve(jac, err)
+            step = float(np.abs(dq).max())
             if step > MAX_NEWTON_STEP:
                 dq *= MAX_NEWTON_STEP / step
             q = q + dq

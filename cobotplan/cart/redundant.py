@@ -55,6 +55,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from .. import linalg
 from ..motion import SegmentMotion
 from ..robot import Robot
 from .problem import CartLaw, CartProblem, SegmentLaw, segment_by_segment
@@ -106,20 +107,32 @@ def objective_gradient(q: np.ndarray, q_min: np.ndarray = Q_MIN, q_max: np.ndarr
     return -(np.asarray(q, dtype=float) - 0.5 * (q_min + q_max)) / (q_max - q_min) ** 2
 
 
+def _damped_svd(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """J's thin SVD U, σ, Vᵀ, the gains of its damped pseudo-inverse J⁺ = V diag(gain) Uᵀ, gain =
+    σ / (σ² + λ²) (1 / σ undamped), and whether it is damped (λ > 0: σ_min < DAMPING_THRESHOLD)."""
+    u, s, vt = linalg.svd(jac)  # numpy.linalg.svd(jac, full_matrices=False)
+    smin = float(s[-1]) if s.size else 0.0
+    if smin < DAMPING_THRESHOLD:  # damped: λ² > 0, so σ / (σ² + λ²) is 0 where σ is
+        lam2 = DAMPING_MAX**2 * (1.0 - (smin / DAMPING_THRESHOLD) ** 2)
+        return u, s, vt, s / (s * s + lam2), True
+    return u, s, vt, 1.0 / s, False  # every σ >= DAMPING_THRESHOLD > 0
+
+
 def damped_pinv(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     """Damped pseudo-inverse J⁺ (n x m), the null-space projector I - J⁺J (n x n), and whether
     damping was applied. Finite for any finite ``jac``, singular or not."""
-    u, s, vt = np.linalg.svd(jac, full_matrices=False)
-    smin = float(s[-1]) if s.size else 0.0
-    lam2 = 0.0
-    if smin < DAMPING_THRESHOLD:
-        lam2 = DAMPING_MAX**2 * (1.0 - (smin / DAMPING_THRESHOLD) ** 2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        gain = np.where(s > 0.0, s / (s * s + lam2), 0.0) if lam2 > 0.0 else np.where(s > 1e-12, 1.0 / s, 0.0)
+    u, s, vt, gain, damped = _damped_svd(jac)
     pinv = (vt.T * gain) @ u.T
-    kept = vt.T * (gain * s)  # J⁺J = V diag(s·gain) Vᵀ
-    projector = np.eye(jac.shape[1]) - kept @ vt
-    return pinv, projector, lam2 > 0.0
+    kept = vt.T * (gain * s)  # J⁺J = V diag(σ·gain) Vᵀ
+    return pinv, np.eye(jac.shape[1]) - kept @ vt, damped
+
+
+def damped_step(jac: np.ndarray, task: np.ndarray, gradient: np.ndarray) -> tuple[np.ndarray, bool]:
+    """J⁺ task + (I - J⁺J) gradient, eq. (11)'s joint velocity (n,), with the J⁺ of :func:`damped_pinv`
+    applied to the vectors (V (diag(gain) Uᵀ task - diag(gain σ) Vᵀ gradient) + gradient), and whether
+    damping was applied."""
+    u, s, vt, gain, damped = _damped_svd(jac)
+    return vt.T @ (gain * (task @ u) - (gain * s) * (vt @ gradient)) + gradient, damped
 
 
 def desired_poses(motion: SegmentMotion, substeps: int) -> tuple[np.ndarray, list[pin.SE3]]:
@@ -186,26 +199,32 @@ def redundant_segment(robot: Robot, motion: SegmentMotion, travel) -> SegmentLaw
     rows = np.empty((n, model.nq))
     q = np.array(motion.q_start, dtype=float)
     rows[0] = q
-    worst, steps, damped = 0.0, 0, 0
+    steps, damped = 0, 0
+    mid, span2 = 0.5 * (q_min + q_max), (q_max - q_min) ** 2  # of objective_gradient
+    lo_k, hi_k = lo.tolist(), hi.tolist()
 
     def flange(q_now: np.ndarray) -> pin.SE3:
         pin.computeJointJacobians(model, data, q_now)
         return pin.updateFramePlacement(model, data, fid)
 
-    worst = float(np.linalg.norm(pin.log6(flange(q).actInv(targets[0])).vector))
-    for i in range(len(times) - 1):
-        h = float(times[i + 1] - times[i])
-        offset = flange(q).actInv(targets[i])  # desired pose seen from the flange
-        err = pin.log6(offset).vector
+    # One placement (and Jacobian, kept in ``data``) per configuration: the pose reached by a step
+    # gives both the recorded error and the next step's task.
+    offset = flange(q).actInv(targets[0])  # desired pose seen from the flange
+    err = pin.log6(offset).vector
+    worst = math.sqrt(float(err @ err))
+    for i, h in enumerate(np.diff(times).tolist()):
         jac = pin.getFrameJacobian(model, data, fid, local)
         twist = offset.act(pin.log6(targets[i].actInv(targets[i + 1]))).vector / h
         task = twist + K_TASK * err
-        pinv, projector, was_damped = damped_pinv(jac)
-        gradient = K_NULL * objective_gradient(q, q_min, q_max)
-        dq = pinv @ task + projector @ gradient
+        gradient = K_NULL * (-(q - mid) / span2)  # objective_gradient(q, q_min, q_max)
+        dq, was_damped = damped_step(jac, task, gradient)
         nxt = q + h * dq
-        held = np.zeros(k, dtype=bool)
+        held = None
         while True:
+            cart_next = nxt[:k].tolist()
+            if held is None and all(a <= c <= b for a, c, b in zip(lo_k, cart_next, hi_k)):
+                break  # every axis in its travel (NaN is not)
+            held = np.zeros(k, dtype=bool) if held is None else held
             leaving = ~held & ~((lo <= nxt[:k]) & (nxt[:k] <= hi))  # NaN counts as leaving
             if not leaving.any():
                 break
@@ -214,25 +233,22 @@ def redundant_segment(robot: Robot, motion: SegmentMotion, travel) -> SegmentLaw
             over = np.where(leaving, np.nan_to_num(np.maximum(lo - nxt[:k], nxt[:k] - hi), nan=np.inf), -np.inf)
             held[int(np.argmax(over))] = True
             free = np.concatenate((~held, np.ones(6, dtype=bool)))
-            sub_pinv, sub_projector, sub_damped = damped_pinv(jac[:, free])
+            # redundancy left: eq. (11) on the joints that move; else the arm's J⁺ alone
+            sub, sub_damped = damped_step(jac[:, free], task, gradient[free] if free.sum() > 6 else np.zeros(6))
             was_damped = was_damped or sub_damped
-            sub = sub_pinv @ task
-            if free.sum() > 6:  # redundancy left: eq. (11) on the joints that move
-                sub = sub + sub_projector @ gradient[free]
             nxt = q.copy()
             nxt[:k][held] = np.minimum(np.maximum(q[:k][held], lo[held]), hi[held])
             nxt[free] += h * sub
-        step = float(np.max(np.abs(nxt - q)))
-        if step > MAX_STEP:
-            nxt = q + (nxt - q) * (MAX_STEP / step)
-        if np.all(np.isfinite(nxt)):  # always, for finite input; never propagate a NaN
-            q = nxt
+        step = float(np.abs(nxt - q).max())
+        if math.isfinite(step):  # always, for finite input; never propagate a NaN
+            q = nxt if step <= MAX_STEP else q + (nxt - q) * (MAX_STEP / step)  # bigger steps scaled down
         steps += 1
         damped += int(was_damped)
+        offset = flange(q).actInv(targets[i + 1])
+        err = pin.log6(offset).vector
         if (i + 1) % SUBSTEPS == 0:
-            j = (i + 1) // SUBSTEPS
-            rows[j] = q
-            worst = max(worst, float(np.linalg.norm(pin.log6(flange(q).actInv(targets[i + 1])).vector)))
+            rows[(i + 1) // SUBSTEPS] = q
+            worst = max(worst, math.sqrt(float(err @ err)))
     cart = rows[:, 0].copy() if k == 1 else rows[:, :k].copy()
     return SegmentLaw(motion, cart, arm=rows[:, k:].copy(), arm_error=worst,
                       note=f"eq. (11) with K_NULL = {K_NULL:g}, K_TASK = {K_TASK:g} 1/s, {SUBSTEPS} substep(s); "
