@@ -8,7 +8,11 @@
 * planar_ur10_gantry_narrow_y: a ±5 cm y travel of which the plan uses the 3 cm the geometry needs; without
   it, a crossing;
 * infeasible_planar_winding: ``cobotplan check`` says winding with a hint, and following it (or widening the
-  travel past the bound computed here) makes the program plan.
+  travel past the bound computed here) makes the program plan;
+* planar_ur10_keep_in_reach: the flange bulges away from the rail's line beyond the arm's reach from it; the law
+  steers the carriage towards it in y so that the elbow keeps its band (the elbow's span measured by pinocchio's
+  forward kinematics of the rows, at the rows and at 1 kHz between them); unsteered (the law only checked, as
+  the reach bound gives nothing), and on one axis, it is reach.
 
 Everything physical is measured from the CSV rows and the YAML with :mod:`props` (pinocchio's forward
 kinematics of the arm, the carriage translated in x and y) and the reference's closed-form IK
@@ -23,6 +27,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 from props import _joint1_origin, check_trajectory, flange_world, read_csv, robot_of, si_program
@@ -36,6 +41,7 @@ ROUND = PROGRAMS / "planar_ur10_round_the_flange.yaml"
 COSTLIER = PROGRAMS / "planar_ur5_costlier_way_round.yaml"
 GANTRY = PROGRAMS / "planar_ur10_gantry_narrow_y.yaml"
 WINDING = PROGRAMS / "infeasible_planar_winding.yaml"
+KEEP = PROGRAMS / "planar_ur10_keep_in_reach.yaml"
 #: A turn of joint 1 and of wrist 3 (the arm's joints q1 and q6 after the two cart values).
 TURN = 2 * math.pi * np.array([0, 0, 1, 0, 0, 0, 0, 1])
 #: Finite-difference slack [m/s^2] on an acceleration limit.
@@ -186,7 +192,7 @@ def test_planar_examples_are_reproduced():
     from reference.suite import generate_programs as gp
 
     specs = gp.planar_specs()
-    assert {spec.name for spec in specs} == {p.stem for p in (ROUND, COSTLIER, GANTRY, WINDING)}
+    assert {spec.name for spec in specs} == {p.stem for p in (ROUND, COSTLIER, GANTRY, WINDING, KEEP)}
     for spec in specs:
         assert gp.planar_text(spec) == (PROGRAMS / f"{spec.name}.yaml").read_text(), spec.name
         proof = gp.planar_taught(spec, gp.arm_of(spec))
@@ -435,3 +441,184 @@ def test_the_winding_needs_y_beyond_the_flange_less_r_c(tmp_path, y_lo, feasible
     check_trajectory(path, out)
     rows = Rows(path, out)
     assert rows.turn() > math.pi and rows.cart[:, 1].min() < bound
+
+
+# -- keep in reach: the elbow's span steers the carriage ---------------------------------------------------------
+
+
+class ArmPlane:
+    """The elbow of a UR arm seen by pinocchio's forward kinematics of rows, nothing of cobotplan's: joint 2's
+    axis a (world), the elbow's span D (the distance between the axes of joints 2 and 4, both parallel to a:
+    the side of the elbow's triangle that its band and the arm's reach bound), the shoulder-to-wrist-centre
+    distance in the arm plane (joint 2's origin to joint 6's, which is the wrist centre W = P - d6 z6, less
+    their offset along a; within d5 of D), and W's distance from joint 1's axis, which moves with the
+    carriage. The link lengths |a2|, |a3| are the spans joint 2 -> 3 and 3 -> 4 at the zero configuration (the
+    arm stretched out)."""
+
+    def __init__(self, program_path: Path):
+        program = si_program(program_path)
+        self.robot = robot_of(program, program_path.parent)
+        self.model = self.robot.model
+        self.data = self.model.createData()
+        zero = self._frames(pin.neutral(self.model))
+        self.upper, self.fore = self._span(zero, 2, 3), self._span(zero, 3, 4)
+        self.offset = abs(float((zero["p"][6] - zero["p"][1]) @ zero["axis"]))  # d4: W from the plane of joint 1's axis
+
+    def _frames(self, q: np.ndarray) -> dict:
+        pin.computeJointJacobians(self.model, self.data, q)
+        axis = pin.getJointJacobian(self.model, self.data, 2, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[3:, 1]
+        return {"p": [self.data.oMi[i].translation.copy() for i in range(7)], "axis": axis / np.linalg.norm(axis)}
+
+    @staticmethod
+    def _span(frames: dict, i: int, j: int) -> float:
+        d = frames["p"][j] - frames["p"][i]
+        return float(np.linalg.norm(d - (d @ frames["axis"]) * frames["axis"]))
+
+    def stretch_limit(self, band: float) -> float:
+        """The largest span [m] with |sin q3| >= sin(band) on the stretched side (law of cosines)."""
+        a, b = self.upper, self.fore
+        return math.sqrt(a * a + b * b + 2 * a * b * math.cos(band))
+
+    def measure(self, rows: np.ndarray) -> dict:
+        """Per row (cart_x, cart_y, q1..q6): the span D, shoulder -> wrist centre, W's distance from joint 1's axis."""
+        out = {"span": [], "wrist": [], "hole": []}
+        for row in rows:
+            frames = self._frames(row[2:])
+            out["span"].append(self._span(frames, 2, 4))
+            out["wrist"].append(self._span(frames, 2, 6))
+            w = self.robot.mount.act(frames["p"][6])[:2] + row[:2]
+            axis = self.robot.mount.act(frames["p"][1])[:2] + row[:2]
+            out["hole"].append(float(np.linalg.norm(w - axis)))
+        return {k: np.array(v) for k, v in out.items()}
+
+
+@pytest.fixture(scope="module")
+def keep_rows(planned, tmp_path_factory):
+    """The keep-in-reach plan at the program's step and at 1 kHz (the same law between the rows)."""
+    dense = tmp_path_factory.mktemp("keep") / "dense.csv"
+    result = invoke("plan", str(KEEP), "--rate", "1000", "-o", str(dense))
+    assert result.exit_code == 0, result.output
+    return planned(KEEP), dense
+
+
+def test_keep_in_reach_steers_the_elbow_into_its_band(keep_rows):
+    out, dense = keep_rows
+    figures = check_trajectory(KEEP, out)  # the taught path, the taught joints at the waypoints, r_C, limits
+    rows = Rows(KEEP, out)
+    keeps_its_limits(KEEP, rows)
+    program = load(KEEP)
+    band = program["singularity"]["elbow"]
+    plane = ArmPlane(KEEP)
+    # the same arm as the closed form's: the stretched length a2 + a3 and the offset d4 of the UR10
+    assert plane.upper + plane.fore == pytest.approx(0.612 + 0.5723, abs=1e-6)
+    assert plane.offset == pytest.approx(0.163941, abs=1e-6)
+    limit = plane.stretch_limit(band)
+    for path in (out, dense):
+        _, q = read_csv(path)
+        measured = plane.measure(q[:, 1:])
+        assert measured["span"].max() <= limit, (path.name, measured["span"].max() - limit)
+        assert measured["hole"].min() > plane.offset + 1e-3  # out of the reach hole, with its margin
+        assert np.abs(np.sin(q[:, 5])).min() >= math.sin(band) - 1e-9  # q3 (after t, x, y, q1, q2): the band
+    dense_rows = Rows(KEEP, dense)
+    assert np.hypot(*dense_rows.rho.T).min() > program["singularity"]["radius"]
+    (y_lo, y_hi) = program["cart"]["limits"][1]
+    assert dense_rows.cart[:, 1].min() >= y_lo and dense_rows.cart[:, 1].max() <= y_hi
+    # the law rides the band: within a millimetre of its span at the arc's apex, as the carriage steps towards it
+    _, q = read_csv(out)
+    span = plane.measure(q[:, 1:])["span"]
+    assert limit - span.max() < 1e-3
+    assert figures["min_clearance"] > 0.5
+    apex = int(np.argmax(span))
+    assert rows.t[apex] == pytest.approx(6.0, abs=0.3)
+    assert rows.cart[:, 1].max() == pytest.approx(KEEP_Y, abs=1e-3) and rows.cart[:, 1].min() >= -1e-9
+
+
+#: How far [m] the plan of planar_ur10_keep_in_reach steps towards the flange in y (its header's figure).
+KEEP_Y = 0.133
+
+
+def pose_at(program_path: Path, csv_path: Path, t: float) -> np.ndarray:
+    """The flange's world pose (4, 4) at ``t`` [s]: the forward kinematics of the plan's row at that time."""
+    _, rows = read_csv(csv_path)
+    k = int(np.argmin(np.abs(rows[:, 0] - t)))
+    assert abs(rows[k, 0] - t) < 1e-9
+    return flange_world(robot_of(si_program(program_path), program_path.parent), rows[k, 1:], 2).homogeneous
+
+
+def admissible_grid(program_path: Path, pose: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """Brute force: for the flange's world pose ``pose`` and the carriage on the grid ``xs`` x ``ys`` [m], where the
+    arm's taught branch (the reference's closed-form IK) exists with the wrist centre out of the reach hole (d4
+    and 1 mm), q3 out of the elbow band, and the flange more than r_C from joint 1's axis (len(xs), len(ys))."""
+    program = si_program(program_path)
+    arm = make_arm(program["robot"]["model"])
+    robot = robot_of(program, program_path.parent)
+    start = np.array(program["waypoints"][0]["joints"], float)
+    branch = arm.branch_of(np.r_[start[0], start[2:]])
+    x, y = (g.ravel() for g in np.meshgrid(xs, ys, indexing="ij"))
+    poses = np.repeat(pose[None], len(x), axis=0)
+    poses[:, 1, 3] -= y  # the carriage's y moves the arm's base: seen from a carriage at y = 0
+    ik = arm.solve(poses, x, branch)
+    band = program["singularity"].get("elbow", 0.0)
+    axis = robot.mount.act(_joint1_origin(robot))[:2]
+    clearance = np.hypot(pose[0, 3] - axis[0] - x, pose[1, 3] - axis[1] - y)
+    ok = ik.exists & (ik.r5 > arm.dh[3] + 1e-3) & (ik.sin3 >= math.sin(band))
+    ok &= clearance > program["singularity"]["radius"]
+    return ok.reshape(len(xs), len(ys))
+
+
+def test_keep_in_reach_by_brute_force(keep_rows):
+    """Every half second, a 1 cm grid over the travel (the reference's IK): the admissible carriage positions
+    are not empty, the plan's is one of them, and the straight carriage path between the taught ends (the
+    rail's line: y = 0) is not, at the arc's apex."""
+    out, _ = keep_rows
+    _, rows = read_csv(out)
+    xs, ys = np.arange(0.0, 2.0 + 1e-9, 0.01), np.arange(-0.5, 0.5 + 1e-9, 0.01)
+    for t in np.arange(0.0, 12.0 + 1e-9, 0.5):
+        k = int(np.argmin(np.abs(rows[:, 0] - t)))
+        pose = pose_at(KEEP, out, t)
+        assert admissible_grid(KEEP, pose, xs, ys).any(), t
+        cart = rows[k, 1:3]
+        assert admissible_grid(KEEP, pose, cart[:1], cart[1:]).all(), t
+        if t == 6.0:
+            straight = admissible_grid(KEEP, pose, np.array([cart[0]]), np.array([0.0]))
+            assert not straight.any()
+            on_the_line = admissible_grid(KEEP, pose, xs, np.array([0.0]))
+            assert not on_the_line.any()  # no x on the rail's line will do
+
+
+def test_keep_in_reach_is_reach_unsteered_and_on_one_axis(keep_rows, tmp_path, monkeypatch):
+    """The law that only checks the elbow (as when the bound on its span says nothing) keeps the carriage on the
+    rail's line and leaves the reach; so does one axis; a y travel short of the step the plan takes is reach."""
+    from cobotplan.cart import arm, planar
+
+    twin = write(one_axis_twin(load(KEEP)), tmp_path / "rail.yaml")
+    result = plan(twin, tmp_path / "rail.csv")
+    assert result.exit_code == 1 and "segment 1 (A -> B): reach" in result.output, result.output
+    narrow = write(with_y_travel(load(KEEP), -0.5, KEEP_Y - 0.01), tmp_path / "narrow.yaml")
+    result = plan(narrow, tmp_path / "narrow.csv")
+    assert result.exit_code == 1, result.output
+    found = re.search(r"segment 1 \(A -> B\): elbow: at t = ([0-9.]+) s every carriage position in the travel \[0, 2\] "
+                      r"x \[-0.5, 0.123\] m puts q3 inside the elbow band: the nearest to the wrist centre, "
+                      r"\(([0-9.]+), 0.1230\) m, puts it [0-9.]+ m from joint 1's axis, [0-9.]+ mm beyond the distance "
+                      r"within which the elbow keeps \|sin q3\| >= sin\(0.3 rad\)", " ".join(result.output.split()))
+    assert found, result.output
+    t = float(found.group(1))
+    assert 5.0 < t < 6.0
+    # by brute force at that instant (the reference's IK over a 5 mm grid): nowhere in the narrowed travel, but
+    # in the program's
+    pose = pose_at(KEEP, keep_rows[1], t)  # the same flange motion as the program's plan at 1 kHz
+    narrowed = admissible_grid(KEEP, pose, np.arange(0.0, 2.0 + 1e-9, 0.005), np.arange(-0.5, KEEP_Y - 0.01 + 1e-9,
+                                                                                        0.005))
+    assert not narrowed.any()
+    assert admissible_grid(KEEP, pose, np.arange(0.0, 2.0 + 1e-9, 0.005), np.arange(-0.5, 0.5 + 1e-9, 0.005)).any()
+
+    def nothing(geom, stretch, fold=0.0, nodes=arm.SPAN_NODES):
+        found = arm.span_bounds(geom, stretch, fold, nodes)
+        return arm.SpanBounds(found.inner, np.full_like(found.outer, np.nan))
+
+    monkeypatch.setattr(planar, "span_bounds", nothing)
+    out = tmp_path / "unsteered.csv"
+    result = plan(KEEP, out)
+    assert result.exit_code == 1 and not out.exists(), result.output
+    assert re.search(r"segment 1 \(A -> B\): reach: at t = [0-9.]+ s the flange is out of the arm's reach from the "
+                     r"carriage at \([0-9.]+, -?0\.0000\) m", " ".join(result.output.split())), result.output

@@ -674,6 +674,7 @@ class PlanarSpec:
     max_velocity: tuple[float, float] | None = None
     max_acceleration: tuple[float, float] | None = None
     infeasible: bool = False  # the witness may leave the travel (what makes it infeasible)
+    elbow: float | None = None  # singularity.elbow [rad]
 
 
 def planar_forward(arm: Arm, q8) -> np.ndarray:
@@ -801,8 +802,10 @@ def planar_yaml(spec: PlanarSpec, joints: list[np.ndarray], generator_note: str)
         lines.append(f"  max_velocity: {flist(spec.max_velocity)}")
     if spec.max_acceleration is not None:
         lines.append(f"  max_acceleration: {flist(spec.max_acceleration)}")
-    lines += ["singularity:", f"  radius: {fnum(spec.radius)}", "planner:", f"  step: {fnum(spec.step)}",
-              "waypoints:"]
+    lines += ["singularity:", f"  radius: {fnum(spec.radius)}"]
+    if spec.elbow is not None:
+        lines.append(f"  elbow: {fnum(spec.elbow)}")
+    lines += ["planner:", f"  step: {fnum(spec.step)}", "waypoints:"]
     for wp, q in zip(spec.waypoints, joints):
         if wp.comment:
             lines.append(f"  # {wp.comment}")
@@ -901,6 +904,16 @@ beyond the travel. `cobotplan check` exits 1 with winding and the hint to re-tea
 [1.2500, 0.0000, -3.3428, -1.7644, 2.3719, -2.1783, -1.5708, -4.9136], what the arm reaches the direct
 way (joint 1 and wrist 3 a turn below the taught values); so re-taught, the program plans. So it does
 with the y travel widened to -0.195 m (not to -0.185 m).""", infeasible=True))
+    out.append(PlanarSpec(
+        name="planar_ur10_keep_in_reach",
+        header="""
+HEADER""",
+        model="ur10", travel=((0.0, 2.0), (-0.5, 0.5)), radius=0.2, step=0.02, elbow=0.3,
+        max_velocity=(0.3, 0.2), max_acceleration=(0.5, 0.5),
+        waypoints=[PlanarWP("A", (0.3, 0.0), (0.5, 0.6, 0.3)),
+                   PlanarWP("B", (1.7, 0.0), (1.5, 0.6, 0.3), move="arc", via=(1.0, 1.4, 0.3), duration=12,
+                            timing="quintic")],
+        witnesses=[sidestep(0.45)]))
     return out
 
 

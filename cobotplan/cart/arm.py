@@ -315,6 +315,87 @@ def arm_geometry(robot: Robot, flange_world, branch: int) -> ArmGeometry:
     return ArmGeometry(kin, int(branch), w, z6, u)
 
 
+# -- the elbow as bounds on the wrist centre's distance from joint 1's axis -----------------
+
+#: Directions of z4 per sample at which :func:`span_bounds` evaluates the elbow's distance.
+SPAN_NODES = 65
+
+
+@dataclass(frozen=True)
+class SpanBounds:
+    """Per sample, distances [m] of the wrist centre from joint 1's axis (``r``, in the horizontal
+    plane of the DH base) between which the elbow keeps its conditions whatever joint 1's angle.
+
+    Attributes:
+        inner: r >= inner keeps D² >= ``fold`` (0 where nothing is asked) (M,).
+        outer: r <= outer keeps D² <= ``stretch`` (NaN where no r does) (M,).
+    """
+
+    inner: np.ndarray
+    outer: np.ndarray
+
+
+def span_bounds(geom: ArmGeometry, stretch: float, fold: float = 0.0, nodes: int = SPAN_NODES) -> SpanBounds:
+    """Sufficient bounds on r = |W_xy| for ``fold <= D² <= stretch`` [m²] in the branch (:func:`elbow_thresholds`).
+
+    In the arm plane (x1, up) joint 2 sees the wrist centre at ``v = (vx, vz)``, ``vx = s t``
+    (s the shoulder sign, ``t = sqrt(r² - d4²)``, ``vz = W_z - d1`` fixed by the flange pose),
+    and the frame-4 origin at ``v - d5 e``, e the unit vector ``σ (-z6_z, z6 . x1) / |sin q5|``
+    (:meth:`ArmGeometry._state`): ``D² = (s t - d5 e_x)² + (vz - d5 e_y)²``. Whatever q1, ``z6 . x1``
+    lies in [-h, h] (h = |z6_xy|), so e lies on the arc ``σ (-sgn(z6_z) cos φ, sin φ)``,
+    ``|φ| <= atan2(h, |z6_z|)``. For one e, ``D² <= stretch`` holds for
+    ``s d5 e_x - w <= t <= s d5 e_x + w``, ``w = sqrt(stretch - (vz - d5 e_y)²)``, and
+    ``D² >= fold`` holds for ``t >= s d5 e_x + w'``, ``w' = sqrt(fold - (vz - d5 e_y)²)`` (where that
+    is real; else for every t). The bounds hold for every e of the arc: evaluated at ``nodes``
+    directions, less what the functions can change between nodes (d5 per radian for the first
+    term; for the square roots their derivative bound where the radicand stays away from zero,
+    else the square root of the radicand's change). Exact (up to rounding) for a vertical tool
+    axis (the arc is one point). Convex conditions in the carriage: ``r <= outer`` is a disk
+    round the wrist centre's xy, ``r >= inner`` the outside of one.
+    """
+    kin = geom.kin
+    h = geom.tool_axis
+    w = geom.wrist_centre
+    vz = w[:, 2] - kin.d1
+    d5 = kin.d5
+    alpha = np.arctan2(np.hypot(h[:, 0], h[:, 1]), np.abs(h[:, 2]))
+    frac = np.linspace(-1.0, 1.0, nodes) if nodes > 1 else np.zeros(1)
+    phi = alpha[:, None] * frac[None, :]
+    sign_z = np.where(h[:, 2] >= 0.0, 1.0, -1.0)[:, None]
+    ex = geom.wrist_sign * -sign_z * np.cos(phi)
+    ey = geom.wrist_sign * np.sin(phi)
+    s = geom.shoulder_sign
+    q = vz[:, None] - d5 * ey
+    half = alpha / max(nodes - 1, 1)  # the largest distance [rad] of a direction of the arc from a node
+    slope = 2.0 * d5 * (np.abs(vz) + d5)  # |d(radicand)/dφ|
+    first = s * d5 * ex
+
+    def root_error(radicand: np.ndarray) -> np.ndarray:
+        low = np.maximum(np.min(radicand, axis=1) - slope * half, 0.0)  # the radicand's least value on the arc
+        with np.errstate(divide="ignore"):
+            lipschitz = np.where(low > 0.0, 0.5 * slope / np.sqrt(low) * half, np.inf)
+        return np.minimum(lipschitz, np.sqrt(slope * half))
+
+    err_first = d5 * half
+    rad_hi = stretch - q * q
+    with np.errstate(invalid="ignore"):
+        root_hi = np.sqrt(rad_hi)  # NaN: no t keeps that e's elbow within reach
+        err_hi = root_error(rad_hi) + err_first
+        t_hi = np.min(first + root_hi, axis=1) - err_hi
+        t_lo = np.max(first - root_hi, axis=1) + err_hi
+        unreachable = (np.min(rad_hi, axis=1) - slope * half < 0.0) | np.isnan(t_hi) | (t_hi < np.maximum(t_lo, 0.0))
+        if fold > 0.0:
+            rad_lo = fold - q * q
+            live = rad_lo + (slope * half)[:, None] > 0.0  # nodes near which the radicand may be positive
+            root_lo = np.sqrt(np.maximum(rad_lo, 0.0))
+            t_fold = np.max(np.where(live, first + root_lo, -np.inf), axis=1)
+            t_fold = t_fold + err_first + np.sqrt(slope * half)  # the root may be near zero: its Hölder bound
+            t_lo = np.maximum(t_lo, t_fold)
+    outer = np.where(unreachable, np.nan, np.sqrt(np.maximum(t_hi, 0.0) ** 2 + kin.d4 ** 2))
+    inner = np.where(t_lo > 0.0, np.sqrt(np.maximum(t_lo, 0.0) ** 2 + kin.d4 ** 2), 0.0)
+    return SpanBounds(inner, outer)
+
+
 # -- the intervals -----------------------------------------------------------------------
 
 

@@ -79,7 +79,7 @@ from ..motion import SegmentMotion
 from ..robot.model import base_targets
 from ..threshold import boundary
 from . import corridor as one_axis
-from .arm import arm_geometry, branch_of
+from .arm import arm_geometry, branch_of, elbow_thresholds, span_bounds
 from .branches import taught_turn
 from .components import TURN_RESIDUAL_TOLERANCE
 from .corridor import FEASIBILITY_TOLERANCE, KNOT_SPACING, REST_TIMINGS, SOLVER_TOLERANCE, planning_radius
@@ -140,6 +140,10 @@ class Geometry:
         turn: Joint 1's turn [rad] the taught joints ask for.
         n: The class planned (whole turns round the flange beyond the direct way).
         initial: The first iterate [m] (M, 2) at the samples.
+        outer: Radius [m] the rows keep the wrist centre within (the elbow's reach and its band on the
+            stretched side, :func:`.arm.span_bounds`) (M,), or None (not steered: other arms, or a
+            sample where the bound finds no reach, left to the check).
+        outer_bound: The bound itself [m] at the samples (M,), or None.
     """
 
     motion: SegmentMotion
@@ -155,6 +159,8 @@ class Geometry:
     turn: float
     n: int
     initial: np.ndarray
+    outer: np.ndarray | None = None
+    outer_bound: np.ndarray | None = None
 
 
 def _limits(problem) -> tuple[tuple[float | None, float | None], tuple[float | None, float | None]]:
@@ -183,6 +189,33 @@ def _admit_ends(distance_start: np.ndarray, distance_end: np.ndarray, radius: np
     return radius
 
 
+def _admit_ends_outer(distance_start: np.ndarray, distance_end: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    """Outer radii with the leading (trailing) samples where the taught start (end) lies beyond ``radius``
+    raised to its distance: the bound is sufficient, not necessary, and a taught end is reached (the check on
+    the law's samples, :func:`_arm_check`, has the last word)."""
+    radius = radius.copy()
+    for d, order in ((distance_start, slice(None)), (distance_end, slice(None, None, -1))):
+        r, dd = radius[order], d[order]
+        run = np.cumprod(dd > r).astype(bool)
+        r[run] = dd[run] * (1.0 + 1e-12)
+        radius[order] = r
+    return radius
+
+
+def elbow_limits(problem, kin) -> tuple[float, float]:
+    """(stretch, fold) [m²]: the range of the elbow's D² the law keeps (:func:`.arm.elbow_thresholds`): within
+    the arm's reach less :data:`.obstacles.REACH_MARGIN` on the stretched side, and out of the elbow band when
+    the program asks for one (fold 0: the folded side is only checked)."""
+    reach_hi, _ = elbow_thresholds(kin, 0.0)
+    stretch = (math.sqrt(reach_hi) - REACH_MARGIN) ** 2
+    fold = 0.0
+    band = float(getattr(problem, "elbow", 0.0) or 0.0)
+    if band > 0.0:
+        band_hi, band_lo = elbow_thresholds(kin, band)
+        stretch, fold = min(stretch, band_hi), band_lo
+    return stretch, fold
+
+
 def _segment_finding(motion: SegmentMotion, reason: Reason, text: str, t: float | None = None,
                      turns: tuple[int, ...] = ()) -> Finding:
     return Finding(motion.index, reason, f"{reason}: {text}", t, turns)
@@ -197,6 +230,44 @@ def shoulder_angles(robot, positions: np.ndarray, rotations: np.ndarray, cart: n
     flange = np.zeros((len(shifted), 4, 4))
     flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, shifted, 1.0
     return arm_geometry(robot, flange, branch).shoulder_angle(np.zeros(len(shifted)))
+
+
+def _beyond_reach(problem, motion: SegmentMotion, times: np.ndarray, wrist: np.ndarray, bound: np.ndarray,
+                  branch: int) -> np.ndarray | Finding:
+    """Where no carriage position in the travel puts the wrist centre within the outer ``bound`` [m] (M,): the
+    finding ``reach`` (or ``elbow`` when only the band is left) when the closed-form IK of the taught branch at
+    the travel's point nearest the wrist centre confirms it at the first such sample; else the samples where
+    the bound (sufficient, not necessary) is to be left to the check (True)."""
+    robot = problem.robot
+    kin = robot.analytic
+    (x_lo, x_hi), (y_lo, y_hi) = problem.travel
+    nearest = np.clip(wrist, [x_lo, y_lo], [x_hi, y_hi])
+    far = np.linalg.norm(wrist - nearest, axis=1) > bound
+    if not far.any():
+        return far
+    k = np.flatnonzero(far)
+    positions, rotations = motion.pose_at(times[k])
+    positions[:, :2] -= nearest[k]
+    sols = kin.solve(base_targets(robot, positions, rotations, np.zeros(len(k))))[:, branch]
+    band = float(getattr(problem, "elbow", 0.0) or 0.0)
+    unreachable = ~np.all(np.isfinite(sols), axis=1)
+    with np.errstate(invalid="ignore"):
+        banded = np.abs(np.sin(sols[:, 2])) < math.sin(band) if band > 0 else np.zeros(len(k), bool)
+    bad = np.flatnonzero(unreachable | banded)
+    if bad.size:
+        i = int(bad[0])
+        t, c, d = float(times[k[i]]), nearest[k[i]], float(np.linalg.norm(wrist[k[i]] - nearest[k[i]]))
+        excess = 1e3 * (d - float(bound[k[i]]))
+        travel = f"[{x_lo:g}, {x_hi:g}] x [{y_lo:g}, {y_hi:g}] m"
+        if unreachable[i]:
+            return _segment_finding(motion, Reason.REACH, f"at t = {t:.3f} s the flange is out of the arm's reach from "
+                                    f"every carriage position in the travel {travel}: the nearest to the wrist centre, "
+                                    f"{_xy(c)} m, puts it {d:.4f} m from joint 1's axis", t)
+        return _segment_finding(motion, Reason.ELBOW, f"at t = {t:.3f} s every carriage position in the travel "
+                                f"{travel} puts q3 inside the elbow band: the nearest to the wrist centre, {_xy(c)} m, "
+                                f"puts it {d:.4f} m from joint 1's axis, {excess:.1f} mm beyond the "
+                                f"distance within which the elbow keeps |sin q3| >= sin({band:g} rad)", t)
+    return far
 
 
 def _class_turns(robot, motion: SegmentMotion, start: np.ndarray, end: np.ndarray, theta_start: float,
@@ -233,7 +304,7 @@ def _class_turns(robot, motion: SegmentMotion, start: np.ndarray, end: np.ndarra
     return np.array(out)
 
 
-def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | Finding:
+def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: float = 0.0) -> Geometry | Finding:
     """Segment ``j``'s geometry, class and first iterate, or the finding that says why it has none."""
     motion, robot = problem.motions[j], problem.robot
     times = problem.grids[j]
@@ -289,6 +360,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | F
     wrist = wrist_radius = None
     reach = 0.0
     offset = offset_radius = None
+    outer = outer_bound = None
     if robot.analytic is not None:
         kin = robot.analytic
         wrist = _wrist_centres(robot, positions, rotations)[:, :2] - np.asarray(robot.axis_xy, float)
@@ -298,6 +370,24 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | F
         wrist_radius = np.full(len(times), planning_radius(w_step, kin.d4 + margin, speed, dt))
         wrist_radius = _admit_ends(np.linalg.norm(wrist - start, axis=1), np.linalg.norm(wrist - end, axis=1),
                                    wrist_radius, kin.d4)
+        branch = int(branch_of(kin, motion.q_start[2:]))
+        flange = np.zeros((len(times), 4, 4))
+        flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
+        span = span_bounds(arm_geometry(robot, flange, branch), *elbow_limits(problem, kin))
+        d_w_start, d_w_end = np.linalg.norm(wrist - start, axis=1), np.linalg.norm(wrist - end, axis=1)
+        if np.any(span.inner > 0.0):  # the elbow band's folded side: a larger hole, as the hole is
+            fold = np.maximum(wrist_radius, np.where(span.inner > 0.0, span.inner + margin, 0.0))
+            wrist_radius = _admit_ends(d_w_start, d_w_end, fold, kin.d4)
+        if np.any(np.isfinite(span.outer)):  # where the bound finds no reach, the check has the last word
+            outer_bound = np.where(np.isfinite(span.outer), span.outer, np.inf)
+            chord = w_step + speed * dt
+            dilated = np.minimum(outer_bound, np.minimum(np.r_[outer_bound[:1], outer_bound[:-1]],
+                                                         np.r_[outer_bound[1:], outer_bound[-1:]]))
+            outer = _admit_ends_outer(d_w_start, d_w_end, dilated - 1e-6 - 1e-3 * chord - extra_outer)
+            beyond = _beyond_reach(problem, motion, times, wrist, outer_bound, branch)
+            if isinstance(beyond, Finding):
+                return beyond
+            outer_bound, outer = np.where(beyond, np.inf, outer_bound), np.where(beyond, np.inf, outer)
         offset, offset_radius = centre - wrist, wrist_radius
     # -- the classes -------------------------------------------------------------------------
     box_lo, box_hi = centre - box_c_hi, centre - box_c_lo
@@ -368,11 +458,20 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | F
         exit_ = exit_radius(u[:, None, :], radius, offset, offset_radius)[:, 0]
     linear = start + np.outer(s, end - start)
     low = np.maximum(entry, exit_ * (1.0 + 1e-9) + 1e-9)
+    if outer is not None:  # the wrist centre within the outer radius: an interval of r on the ray (ρ_w = ρ - offset)
+        assert offset is not None
+        proj = np.einsum("ij,ij->i", u, offset)
+        disc = proj**2 - np.sum(offset**2, axis=1) + (outer * (1.0 - 1e-9)) ** 2
+        root = np.sqrt(np.maximum(disc, 0.0))
+        fits = (disc > 0.0) & (proj + root > low) & (proj - root < leave)
+        low = np.where(fits, np.maximum(low, proj - root), low)
+        leave = np.where(fits, np.minimum(leave, proj + root), leave)
     r = np.clip(np.linalg.norm(centre - linear, axis=1), low, np.maximum(leave, low))
     r = np.where(low > leave, 0.5 * (entry + leave), r)
     initial = centre - r[:, None] * u
     initial[0], initial[-1] = start, end
-    return Geometry(motion, times, centre, radius, wrist, wrist_radius, start, end, keep, reach, want, n, initial)
+    return Geometry(motion, times, centre, radius, wrist, wrist_radius, start, end, keep, reach, want, n, initial,
+                    outer, outer_bound)
 
 
 def _no_class(problem, motion: SegmentMotion, times: np.ndarray, stuck: int, box_lo: np.ndarray,
@@ -466,6 +565,8 @@ class _Run:
     z_fixed: np.ndarray
     box_rows: tuple[Rows, ...]
     initial: np.ndarray
+    outer: np.ndarray | None = None
+    near_outer: np.ndarray | None = None
 
 
 def _box_distance(centre: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -508,8 +609,14 @@ def _prepare_run(problem, run: list[int], geometry: dict[int, Geometry], rest: l
     kappa = (len(knots) - 1) / travel**2 / max(float(knots[-1] - knots[0]), 1e-9)
     hessian = kappa * interleave_band(objective_band(knots, one_axis.SMOOTHING_TIME))
     initial = np.concatenate([g.initial for g in geos])
+    outer = near_outer = None
+    if wrist is not None and any(g.outer is not None for g in geos):
+        outer = np.concatenate([g.outer if g.outer is not None else np.full(len(g.times), np.inf) for g in geos])
+        corners = np.array([[x, y] for x in (x_lo, x_hi) for y in (y_lo, y_hi)])
+        farthest = np.max(np.linalg.norm(wrist[:, None, :] - corners[None], axis=2), axis=1)
+        near_outer = farthest > outer  # the disk does not hold the whole box: a row may bind
     return _Run(knots, times, centre, radius, wrist, wrist_radius, near, near_wrist, hessian,
-                np.array(sorted(set(fixed))), z_fixed, tuple(rows), initial)
+                np.array(sorted(set(fixed))), z_fixed, tuple(rows), initial, outer, near_outer)
 
 
 def _limit_rows(data: _Run, velocity, acceleration) -> list[Rows]:
@@ -535,6 +642,52 @@ def _disk_rows(data: _Run, cart: np.ndarray) -> list[Rows]:
         bound = np.einsum("ij,ij->i", u, centre[near]) - radius[near]
         rows.append(planar_value_rows(data.knots, data.times[near], u[:, 0], u[:, 1], np.full(len(u), -np.inf), bound))
     return rows
+
+
+#: The polygon that stands for the outer disk at a sample: its vertices on the circle at these angles [rad]
+#: from the iterate's direction (finer near it, so that a law on the circle can slide along it), closed by the
+#: cone of the two outermost.
+FAN = np.radians([-60.0, -20.0, -5.0, -1.0, 0.0, 1.0, 5.0, 20.0, 60.0])
+#: Samples within this distance [m] of the outer circle (or beyond it) at the iterate get its rows from the
+#: start; the others when a program's law leaves the disk there (and is then solved again).
+OUTER_BAND = 0.05
+#: Most programs solved again per iterate for outer rows the law showed were needed.
+OUTER_ROUNDS = 6
+
+
+def _outer_rows(data: _Run, cart: np.ndarray, active: np.ndarray) -> list[Rows]:
+    """Per active sample, the polygon inside the disk |W_xy - c| <= outer that holds the iterate ``cart`` (M, 2):
+    vertices on the circle at :data:`FAN` from the iterate's direction θ0 and the origin of ρ_w = W_xy - c;
+    a chord from φ_i to φ_(i+1) is n·ρ_w <= R cos((φ_(i+1) - φ_i) / 2), n at the chord's middle angle, the
+    cone's edges m·ρ_w <= 0. Every vertex lies in the disk, so the polygon does (convexity); the iterate lies
+    on the segment from the origin to the vertex at θ0."""
+    if data.outer is None or data.wrist is None or not active.any():
+        return []
+    k = np.flatnonzero(active)
+    rho = data.wrist[k] - cart[k]
+    theta0 = np.arctan2(rho[:, 1], rho[:, 0])
+    radius = data.outer[k]
+    normals, bounds = [], []
+    for a, b in zip(FAN[:-1], FAN[1:]):
+        normals.append(theta0 + 0.5 * (a + b))
+        bounds.append(radius * math.cos(0.5 * (b - a)))
+    for edge, turn in ((FAN[-1], 0.5 * math.pi), (FAN[0], -0.5 * math.pi)):
+        normals.append(theta0 + edge + turn)
+        bounds.append(np.zeros(len(k)))
+    angle = np.concatenate(normals)
+    bound = np.concatenate(bounds)
+    n = np.column_stack([np.cos(angle), np.sin(angle)])
+    wrist = np.tile(data.wrist[k], (len(normals), 1))
+    t = np.tile(data.times[k], len(normals))
+    lo = np.einsum("ij,ij->i", n, wrist) - bound  # n·(W - c) <= bound  <=>  n·c >= n·W - bound
+    return [planar_value_rows(data.knots, t, n[:, 0], n[:, 1], lo, np.full(len(lo), np.inf))]
+
+
+def _outside(data: _Run, cart: np.ndarray, band: float = 0.0) -> np.ndarray:
+    """Samples where the wrist centre is beyond the outer radius less ``band`` [m] (False where not steered)."""
+    if data.outer is None or data.wrist is None or data.near_outer is None:
+        return np.zeros(len(cart), bool)
+    return data.near_outer & (np.linalg.norm(data.wrist - cart, axis=1) > data.outer - band)
 
 
 def _start_point(data: _Run, cart: np.ndarray) -> np.ndarray:
@@ -573,22 +726,39 @@ def _solve_run(data: _Run, velocity, acceleration, max_programs: int = CCP_ITERA
     cart = data.initial
     z = _start_point(data, cart)
     spline, iterations, converged = None, 0, False
-    for program in range(1, max_programs + 1):
-        qp = BandedQP(data.hessian, _merged(static + _disk_rows(data, cart)), data.fixed, data.z_fixed)
-        result = solve_qp(qp, z, tol=SOLVER_TOLERANCE, max_iterations=max_iterations)
-        iterations += result.iterations
-        if not (np.all(np.isfinite(result.x)) and result.max_violation <= FEASIBILITY_TOLERANCE):
-            return _Solved(spline, iterations, program, False)
-        z = result.x
-        z[data.fixed] = data.z_fixed[data.fixed]
-        spline = PlanarSpline.from_unknowns(data.knots, z)
-        new = spline.at(data.times)[0]
+    active = _outside(data, cart, OUTER_BAND)
+    programs = 0
+    for _program in range(max_programs):
+        disks = _disk_rows(data, cart)
+        for _round in range(OUTER_ROUNDS):
+            qp = BandedQP(data.hessian, _merged(static + disks + _outer_rows(data, cart, active)), data.fixed,
+                          data.z_fixed)
+            result = solve_qp(qp, z, tol=SOLVER_TOLERANCE, max_iterations=max_iterations)
+            iterations += result.iterations
+            programs += 1
+            if not (np.all(np.isfinite(result.x)) and result.max_violation <= FEASIBILITY_TOLERANCE):
+                return _Solved(spline, iterations, programs, False)
+            trial = result.x
+            trial[data.fixed] = data.z_fixed[data.fixed]
+            candidate = PlanarSpline.from_unknowns(data.knots, trial)
+            new = candidate.at(data.times)[0]
+            missed = _outside(data, new) & ~active
+            if not missed.any():
+                break
+            grown = missed.copy()  # the samples it left the disk at and their neighbours get rows
+            grown[1:] |= missed[:-1]
+            grown[:-1] |= missed[1:]
+            active |= grown
+        else:  # the law keeps leaving the disk somewhere: no admissible iterate
+            return _Solved(spline, iterations, programs, False)
+        z, spline = trial, candidate
         moved = float(np.max(np.abs(new - cart)))
         cart = new
         if moved <= CCP_TOLERANCE:
             converged = True
             break
-    return _Solved(spline, iterations, program, converged)
+        active |= _outside(data, cart, OUTER_BAND)
+    return _Solved(spline, iterations, programs, converged)
 
 
 # -- proofs on the result ----------------------------------------------------------------------
@@ -627,6 +797,44 @@ def clearance_between(times: np.ndarray, point_at, cart_at, cart_acceleration: f
     accel = 1.5 * second + cart_acceleration + 1e-6
     bound = chord - h**2 / 8.0 * accel
     return bound.reshape(n, sub).min(axis=1)
+
+
+def outer_between(problem, geo: Geometry, cart_at, cart_acceleration: float,
+                  substeps: int = BETWEEN_SUBSTEPS) -> np.ndarray:
+    """Per constraint interval of segment ``geo``, a lower bound [m] on how far within the outer bound
+    (:func:`.arm.span_bounds`) the wrist centre stays between the samples (negative: it may leave it); +inf on
+    intervals next to a sample where a taught end's distance stands for the bound (:func:`_admit_ends_outer`).
+
+    The grid is :func:`clearance_between`'s. Along a sub-interval ρ_w = W_xy - c stays within h²/8 · max|ρ̈_w|
+    of its chord, whose largest distance from the axis is at one of its ends (the norm is convex); the bound
+    is evaluated at the sub-interval's ends and middle, less 1.5 times its second difference there.
+    """
+    assert geo.outer is not None and geo.outer_bound is not None
+    robot, motion = problem.robot, geo.motion
+    times = geo.times
+    n = len(times) - 1
+    if n < 1:
+        return np.zeros(0)
+    sub = max(1, substeps)
+    frac = np.arange(2 * sub * n + 1) / (2 * sub)
+    t = np.interp(frac, np.arange(n + 1), times)
+    positions, rotations = motion.pose_at(t)
+    point = _wrist_centres(robot, positions, rotations)[:, :2] - np.asarray(robot.axis_xy, float)
+    rho = np.linalg.norm(point - cart_at(t), axis=1)
+    h = np.repeat(np.diff(times) / sub, sub)
+    half = 0.5 * h
+    second = np.linalg.norm(point[0:-2:2] - 2.0 * point[1:-1:2] + point[2::2], axis=1) / half**2
+    upper = np.maximum(rho[0:-1:2], rho[2::2]) + h**2 / 8.0 * (1.5 * second + cart_acceleration + 1e-6)
+    flange = np.zeros((len(t), 4, 4))
+    flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
+    branch = int(branch_of(robot.analytic, motion.q_start[2:]))
+    bound = span_bounds(arm_geometry(robot, flange, branch), *elbow_limits(problem, robot.analytic)).outer
+    a, mid, b = bound[0:-1:2], bound[1:-1:2], bound[2::2]
+    least = np.minimum(np.minimum(a, mid), b) - 1.5 * np.abs(a - 2.0 * mid + b)
+    out = (least - upper).reshape(n, sub).min(axis=1)
+    admitted = geo.outer > geo.outer_bound
+    out[admitted[:-1] | admitted[1:]] = np.inf
+    return np.where(np.isnan(out), np.inf, out)  # no bound there: left to the check at the samples
 
 
 def _spline_acceleration_bound(spline: PlanarSpline) -> float:
@@ -695,7 +903,7 @@ def solve(problem: CartProblem) -> CartLaw:
     """The corridor law with two cart axes (see the module docstring)."""
     started = time.perf_counter()
     count = len(problem.motions)
-    extra, extra_wrist = [0.0] * count, [0.0] * count
+    extra, extra_wrist, extra_outer = [0.0] * count, [0.0] * count, [0.0] * count
     rest = _rests(problem)
     velocity, acceleration = _limits(problem)
     iterations, programs, converged_all = 0, 0, True
@@ -704,7 +912,7 @@ def solve(problem: CartProblem) -> CartLaw:
         geometry: dict[int, Geometry] = {}
         out = [None] * count
         for j in range(count):
-            g = _geometry(problem, j, extra[j], extra_wrist[j])
+            g = _geometry(problem, j, extra[j], extra_wrist[j], extra_outer[j])
             if isinstance(g, Finding):
                 out[j] = g
             else:
@@ -760,6 +968,11 @@ def solve(problem: CartProblem) -> CartLaw:
                     between_w = clearance_between(geo.times, wrist_at, cart_at, amax)
                     if float(between_w.min(initial=np.inf)) <= geo.reach:
                         extra_wrist[j] += geo.reach - float(between_w.min()) + 1e-6
+                        dipped = True
+                if geo.outer is not None:
+                    within = float(outer_between(problem, geo, cart_at, amax).min(initial=np.inf))
+                    if within <= 0.0:
+                        extra_outer[j] += 1e-6 - within
                         dipped = True
                 turn = joint1_turn(problem.robot, m, geo.times, cart)
                 if abs(turn - geo.turn) > TURN_RESIDUAL_TOLERANCE:
