@@ -531,6 +531,9 @@ def test_keep_in_reach_steers_the_elbow_into_its_band(keep_rows):
     apex = int(np.argmax(span))
     assert rows.t[apex] == pytest.approx(6.0, abs=0.3)
     assert rows.cart[:, 1].max() == pytest.approx(KEEP_Y, abs=1e-3) and rows.cart[:, 1].min() >= -1e-9
+    assert rows.t[np.argmax(rows.cart[:, 1])] == pytest.approx(6.0, abs=0.05)
+    assert np.abs(rows.velocity()).max(axis=0) == pytest.approx([0.127, 0.026], abs=1e-3)
+    assert np.abs(np.sin(q[:, 5])).min() == pytest.approx(0.2956, abs=1e-4)
 
 
 #: How far [m] the plan of planar_ur10_keep_in_reach steps towards the flange in y (its header's figure).
@@ -593,24 +596,28 @@ def test_keep_in_reach_is_reach_unsteered_and_on_one_axis(keep_rows, tmp_path, m
 
     twin = write(one_axis_twin(load(KEEP)), tmp_path / "rail.yaml")
     result = plan(twin, tmp_path / "rail.csv")
-    assert result.exit_code == 1 and "segment 1 (A -> B): reach" in result.output, result.output
-    narrow = write(with_y_travel(load(KEEP), -0.5, KEEP_Y - 0.01), tmp_path / "narrow.yaml")
+    assert result.exit_code == 1, result.output
+    assert "segment 1 (A -> B): reach: at t = 4.855 s no cart position on the rail" in result.output, result.output
+    narrow = write(with_y_travel(load(KEEP), -0.5, 0.132), tmp_path / "narrow.yaml")
     result = plan(narrow, tmp_path / "narrow.csv")
     assert result.exit_code == 1, result.output
     found = re.search(r"segment 1 \(A -> B\): elbow: at t = ([0-9.]+) s every carriage position in the travel \[0, 2\] "
-                      r"x \[-0.5, 0.123\] m puts q3 inside the elbow band: the nearest to the wrist centre, "
-                      r"\(([0-9.]+), 0.1230\) m, puts it [0-9.]+ m from joint 1's axis, [0-9.]+ mm beyond the distance "
+                      r"x \[-0.5, 0.132\] m puts q3 inside the elbow band: the nearest to the wrist centre, "
+                      r"\(([0-9.]+), 0.1320\) m, puts it [0-9.]+ m from joint 1's axis, [0-9.]+ mm beyond the distance "
                       r"within which the elbow keeps \|sin q3\| >= sin\(0.3 rad\)", " ".join(result.output.split()))
     assert found, result.output
     t = float(found.group(1))
     assert 5.0 < t < 6.0
-    # by brute force at that instant (the reference's IK over a 5 mm grid): nowhere in the narrowed travel, but
+    # by brute force at that instant (the reference's IK over a 2 mm grid): nowhere in the narrowed travel, but
     # in the program's
     pose = pose_at(KEEP, keep_rows[1], t)  # the same flange motion as the program's plan at 1 kHz
-    narrowed = admissible_grid(KEEP, pose, np.arange(0.0, 2.0 + 1e-9, 0.005), np.arange(-0.5, KEEP_Y - 0.01 + 1e-9,
-                                                                                        0.005))
-    assert not narrowed.any()
-    assert admissible_grid(KEEP, pose, np.arange(0.0, 2.0 + 1e-9, 0.005), np.arange(-0.5, 0.5 + 1e-9, 0.005)).any()
+    xs = np.arange(0.0, 2.0 + 1e-9, 0.002)
+    assert not admissible_grid(KEEP, pose, xs, np.arange(-0.5, 0.132 + 1e-9, 0.002)).any()
+    assert admissible_grid(KEEP, pose, xs, np.arange(-0.5, 0.5 + 1e-9, 0.002)).any()
+    wider = write(with_y_travel(load(KEEP), -0.5, 0.134), tmp_path / "wider.yaml")
+    result = plan(wider, tmp_path / "wider.csv")
+    assert result.exit_code == 0, result.output
+    check_trajectory(wider, tmp_path / "wider.csv")
 
     def nothing(geom, stretch, fold=0.0, nodes=arm.SPAN_NODES):
         found = arm.span_bounds(geom, stretch, fold, nodes)
@@ -620,5 +627,5 @@ def test_keep_in_reach_is_reach_unsteered_and_on_one_axis(keep_rows, tmp_path, m
     out = tmp_path / "unsteered.csv"
     result = plan(KEEP, out)
     assert result.exit_code == 1 and not out.exists(), result.output
-    assert re.search(r"segment 1 \(A -> B\): reach: at t = [0-9.]+ s the flange is out of the arm's reach from the "
-                     r"carriage at \([0-9.]+, -?0\.0000\) m", " ".join(result.output.split())), result.output
+    assert ("segment 1 (A -> B): reach: at t = 4.834 s the flange is out of the arm's reach from the carriage at "
+            "(0.8515, -0.0000) m") in " ".join(result.output.split()), result.output

@@ -907,7 +907,16 @@ with the y travel widened to -0.195 m (not to -0.185 m).""", infeasible=True))
     out.append(PlanarSpec(
         name="planar_ur10_keep_in_reach",
         header="""
-HEADER""",
+UR10 on a planar cart (travel [0, 2] x [-0.5, 0.5] m), r_C = 0.2 m, singularity.elbow = 0.3 rad. The
+flange, tool down, draws an arc away from the rail's line, from (0.5, 0.6, 0.3) via (1.0, 1.4, 0.3) to
+(1.5, 0.6, 0.3) m, while the base goes from (0.3, 0) to (1.7, 0) m (12 s, quintic). At the apex the
+flange is beyond the arm's reach from every point of the rail's line: the one-axis twin is reach (at
+t = 4.855 s), and so is a law that only checks the elbow (at t = 4.834 s, the carriage at (0.8515, 0)
+m). The two-axis law keeps the elbow's span within its band: the carriage steps towards the flange,
+cart_y up to 0.133 m at t = 6 s, where |sin q3| = 0.2956 >= sin(0.3) = 0.2955 (the span within 4 um of
+its bound, measured by pinocchio's FK of the rows), at most 0.127 m/s in x and 0.026 m/s in y. With the
+y travel cut to 0.132 m it is elbow (every carriage position puts q3 in the band), to 0.134 m it plans.
+Measured from the CSV.""",
         model="ur10", travel=((0.0, 2.0), (-0.5, 0.5)), radius=0.2, step=0.02, elbow=0.3,
         max_velocity=(0.3, 0.2), max_acceleration=(0.5, 0.5),
         waypoints=[PlanarWP("A", (0.3, 0.0), (0.5, 0.6, 0.3)),
