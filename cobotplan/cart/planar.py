@@ -144,6 +144,8 @@ class Geometry:
             stretched side, :func:`.arm.span_bounds`) (M,), or None (not steered: other arms, or a
             sample where the bound finds no reach, left to the check).
         outer_bound: The bound itself [m] at the samples (M,), or None.
+        inner_bound: The elbow's folded side's bound [m] the wrist centre keeps beyond (M,; 0 where none), held
+            in ``wrist_radius`` with the hole's margins, or None.
     """
 
     motion: SegmentMotion
@@ -161,6 +163,7 @@ class Geometry:
     initial: np.ndarray
     outer: np.ndarray | None = None
     outer_bound: np.ndarray | None = None
+    inner_bound: np.ndarray | None = None
 
 
 def _limits(problem) -> tuple[tuple[float | None, float | None], tuple[float | None, float | None]]:
@@ -204,15 +207,15 @@ def _admit_ends_outer(distance_start: np.ndarray, distance_end: np.ndarray, radi
 
 def elbow_limits(problem, kin) -> tuple[float, float]:
     """(stretch, fold) [m²]: the range of the elbow's D² the law keeps (:func:`.arm.elbow_thresholds`): within
-    the arm's reach less :data:`.obstacles.REACH_MARGIN` on the stretched side, and out of the elbow band when
-    the program asks for one (fold 0: the folded side is only checked)."""
-    reach_hi, _ = elbow_thresholds(kin, 0.0)
+    the arm's reach, less :data:`.obstacles.REACH_MARGIN` on either side, and out of the elbow band when the
+    program asks for one."""
+    reach_hi, reach_lo = elbow_thresholds(kin, 0.0)
     stretch = (math.sqrt(reach_hi) - REACH_MARGIN) ** 2
-    fold = 0.0
+    fold = (math.sqrt(reach_lo) + REACH_MARGIN) ** 2
     band = float(getattr(problem, "elbow", 0.0) or 0.0)
     if band > 0.0:
         band_hi, band_lo = elbow_thresholds(kin, band)
-        stretch, fold = min(stretch, band_hi), band_lo
+        stretch, fold = min(stretch, band_hi), max(fold, band_lo)
     return stretch, fold
 
 
@@ -360,7 +363,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
     wrist = wrist_radius = None
     reach = 0.0
     offset = offset_radius = None
-    outer = outer_bound = None
+    outer = outer_bound = inner_bound = None
     if robot.analytic is not None:
         kin = robot.analytic
         wrist = _wrist_centres(robot, positions, rotations)[:, :2] - np.asarray(robot.axis_xy, float)
@@ -375,9 +378,10 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
         flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
         span = span_bounds(arm_geometry(robot, flange, branch), *elbow_limits(problem, kin))
         d_w_start, d_w_end = np.linalg.norm(wrist - start, axis=1), np.linalg.norm(wrist - end, axis=1)
-        if np.any(span.inner > 0.0):  # the elbow band's folded side: a larger hole, as the hole is
-            fold = np.maximum(wrist_radius, np.where(span.inner > 0.0, span.inner + margin, 0.0))
-            wrist_radius = _admit_ends(d_w_start, d_w_end, fold, kin.d4)
+        if np.any(span.inner > 0.0):  # the elbow's folded side: a larger hole, as the hole is
+            inner_bound = span.inner
+            fold = np.array([planning_radius(w_step, r + margin, speed, dt) if r > 0.0 else 0.0 for r in span.inner])
+            wrist_radius = _admit_ends(d_w_start, d_w_end, np.maximum(wrist_radius, fold), kin.d4)
         if np.any(np.isfinite(span.outer)):  # where the bound finds no reach, the check has the last word
             outer_bound = np.where(np.isfinite(span.outer), span.outer, np.inf)
             chord = w_step + speed * dt
@@ -471,7 +475,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
     initial = centre - r[:, None] * u
     initial[0], initial[-1] = start, end
     return Geometry(motion, times, centre, radius, wrist, wrist_radius, start, end, keep, reach, want, n, initial,
-                    outer, outer_bound)
+                    outer, outer_bound, inner_bound)
 
 
 def _no_class(problem, motion: SegmentMotion, times: np.ndarray, stuck: int, box_lo: np.ndarray,
@@ -799,42 +803,61 @@ def clearance_between(times: np.ndarray, point_at, cart_at, cart_acceleration: f
     return bound.reshape(n, sub).min(axis=1)
 
 
-def outer_between(problem, geo: Geometry, cart_at, cart_acceleration: float,
-                  substeps: int = BETWEEN_SUBSTEPS) -> np.ndarray:
-    """Per constraint interval of segment ``geo``, a lower bound [m] on how far within the outer bound
-    (:func:`.arm.span_bounds`) the wrist centre stays between the samples (negative: it may leave it); +inf on
-    intervals next to a sample where a taught end's distance stands for the bound (:func:`_admit_ends_outer`).
+def elbow_between(problem, geo: Geometry, cart_at, cart_acceleration: float,
+                  substeps: int = BETWEEN_SUBSTEPS) -> tuple[np.ndarray, np.ndarray]:
+    """Per constraint interval of segment ``geo``, lower bounds [m] on how far within the outer bound and beyond
+    the inner one (:func:`.arm.span_bounds`) the wrist centre stays between the samples (negative: it may cross
+    it); +inf where a bound is not steered (none, or next to a sample where a taught end's distance stands for
+    it: :func:`_admit_ends_outer`, :func:`_admit_ends`).
 
     The grid is :func:`clearance_between`'s. Along a sub-interval ρ_w = W_xy - c stays within h²/8 · max|ρ̈_w|
-    of its chord, whose largest distance from the axis is at one of its ends (the norm is convex); the bound
-    is evaluated at the sub-interval's ends and middle, less 1.5 times its second difference there.
+    of its chord, whose largest distance from the axis is at one of its ends (the norm is convex) and whose
+    least is the chord's exact distance; each bound is evaluated at the sub-interval's ends and middle, and
+    moved by 1.5 times its second difference there.
     """
-    assert geo.outer is not None and geo.outer_bound is not None
     robot, motion = problem.robot, geo.motion
     times = geo.times
     n = len(times) - 1
-    if n < 1:
-        return np.zeros(0)
+    if n < 1 or (geo.outer is None and geo.inner_bound is None):
+        return np.full(max(n, 0), np.inf), np.full(max(n, 0), np.inf)
     sub = max(1, substeps)
     frac = np.arange(2 * sub * n + 1) / (2 * sub)
     t = np.interp(frac, np.arange(n + 1), times)
     positions, rotations = motion.pose_at(t)
     point = _wrist_centres(robot, positions, rotations)[:, :2] - np.asarray(robot.axis_xy, float)
-    rho = np.linalg.norm(point - cart_at(t), axis=1)
+    rho = point - cart_at(t)
+    distance = np.linalg.norm(rho, axis=1)
     h = np.repeat(np.diff(times) / sub, sub)
     half = 0.5 * h
     second = np.linalg.norm(point[0:-2:2] - 2.0 * point[1:-1:2] + point[2::2], axis=1) / half**2
-    upper = np.maximum(rho[0:-1:2], rho[2::2]) + h**2 / 8.0 * (1.5 * second + cart_acceleration + 1e-6)
+    bow = h**2 / 8.0 * (1.5 * second + cart_acceleration + 1e-6)
+    a, b = rho[0:-1:2], rho[2::2]
+    d = b - a
+    lam = np.clip(-np.sum(a * d, axis=1) / np.maximum(np.sum(d * d, axis=1), 1e-300), 0.0, 1.0)
+    nearest = np.linalg.norm(a + lam[:, None] * d, axis=1) - bow
+    farthest = np.maximum(distance[0:-1:2], distance[2::2]) + bow
     flange = np.zeros((len(t), 4, 4))
     flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
     branch = int(branch_of(robot.analytic, motion.q_start[2:]))
-    bound = span_bounds(arm_geometry(robot, flange, branch), *elbow_limits(problem, robot.analytic)).outer
-    a, mid, b = bound[0:-1:2], bound[1:-1:2], bound[2::2]
-    least = np.minimum(np.minimum(a, mid), b) - 1.5 * np.abs(a - 2.0 * mid + b)
-    out = (least - upper).reshape(n, sub).min(axis=1)
-    admitted = geo.outer > geo.outer_bound
-    out[admitted[:-1] | admitted[1:]] = np.inf
-    return np.where(np.isnan(out), np.inf, out)  # no bound there: left to the check at the samples
+    bounds = span_bounds(arm_geometry(robot, flange, branch), *elbow_limits(problem, robot.analytic))
+
+    def moved(values: np.ndarray, sign: float) -> np.ndarray:
+        p, m, q = values[0:-1:2], values[1:-1:2], values[2::2]
+        edge = np.maximum(np.maximum(p, m), q) if sign > 0 else np.minimum(np.minimum(p, m), q)
+        return edge + sign * 1.5 * np.abs(p - 2.0 * m + q)
+
+    def per_interval(margin: np.ndarray, skip: np.ndarray) -> np.ndarray:
+        per = margin.reshape(n, sub).min(axis=1)
+        per[skip[:-1] | skip[1:]] = np.inf
+        return np.where(np.isnan(per), np.inf, per)  # no bound there: left to the check at the samples
+
+    within = beyond = np.full(n, np.inf)
+    if geo.outer is not None and geo.outer_bound is not None:
+        within = per_interval(moved(bounds.outer, -1.0) - farthest, geo.outer > geo.outer_bound)
+    if geo.inner_bound is not None and geo.wrist_radius is not None:
+        skip = (geo.inner_bound <= 0.0) | (geo.wrist_radius < geo.inner_bound)
+        beyond = per_interval(nearest - moved(bounds.inner, 1.0), skip)
+    return within, beyond
 
 
 def _spline_acceleration_bound(spline: PlanarSpline) -> float:
@@ -969,11 +992,13 @@ def solve(problem: CartProblem) -> CartLaw:
                     if float(between_w.min(initial=np.inf)) <= geo.reach:
                         extra_wrist[j] += geo.reach - float(between_w.min()) + 1e-6
                         dipped = True
-                if geo.outer is not None:
-                    within = float(outer_between(problem, geo, cart_at, amax).min(initial=np.inf))
-                    if within <= 0.0:
-                        extra_outer[j] += 1e-6 - within
-                        dipped = True
+                within, beyond = (float(v.min(initial=np.inf)) for v in elbow_between(problem, geo, cart_at, amax))
+                if within <= 0.0:
+                    extra_outer[j] += 1e-6 - within
+                    dipped = True
+                if beyond <= 0.0:
+                    extra_wrist[j] += 1e-6 - beyond
+                    dipped = True
                 turn = joint1_turn(problem.robot, m, geo.times, cart)
                 if abs(turn - geo.turn) > TURN_RESIDUAL_TOLERANCE:
                     out[j] = _segment_finding(m, Reason.WINDING, f"the base path turns joint 1 by {turn:.3f} rad, the "
