@@ -165,12 +165,12 @@ def test_every_iterate_keeps_the_wrist_centre_within_its_disk(monkeypatch):
     law = planar.solve(problem)
     (segment,) = law.segments
     assert not isinstance(segment, Finding), segment.message
-    assert len(seen) >= 2
-    band_hi, _ = elbow_thresholds(kin, 0.3)
-    for data, cart in seen:
-        bound = data.outer
+    # planned first without the elbow's bounds (the check then finds the law out of reach), then with them
+    steered = [(data, cart) for data, cart in seen if data.outer is not None]
+    assert len(steered) >= 2 and len(steered) < len(seen)
+    for data, cart in steered:
         within = np.linalg.norm(data.wrist - cart, axis=1)
-        assert np.all(within <= bound + 1e-12)
+        assert np.all(within <= data.outer + 1e-12)
     # the law: the wrist centre comes to its bound (the elbow binds) and the carriage leaves the rail's line
     final = segment.positions
     assert final[:, 1].max() > 0.1

@@ -1,4 +1,4 @@
-"""The corridor law with two cart axes: the base goes round the flange on the side the taught joints say.
+r"""The corridor law with two cart axes: the base goes round the flange on the side the taught joints say.
 
 The carriage moves in x and y; joint 1's axis moves with it. Think in ρ = P_xy - axis_xy,
 the flange seen from the axis: ρ = centre(t) - c(t), c = (x, y) the carriage, centre(t)
@@ -8,6 +8,10 @@ the flange relative to the axis with the carriage at (0, 0). The law keeps
   the wrist centre W = P - d6·z6 outside the disk of radius d4 round the axis (the reach
   hole, where the two shoulder branches meet: the arm cannot change branch without
   entering it);
+* for UR arms, the wrist centre's distance r = |W_xy - axis_xy| within the disk where the elbow keeps within
+  the arm's reach and out of its band (the elbow's span D from joint 2 to joint 4 at most a2 + a3 less
+  :data:`.obstacles.REACH_MARGIN`, or the band's, on the stretched side), and beyond the disk where it does on
+  the folded side (a larger hole); see *The elbow* below;
 * c inside the box of axis travel, which in ρ moves with the flange;
 * each axis within its speed and acceleration limits; the taught carriage position at every
   waypoint; position and speed continuous across interior waypoints; rest only where the
@@ -48,21 +52,58 @@ half-plane keeps ρ within 90° of its iterate's direction, so the class never c
 first iterate is a path of the class: the guide angle clipped into the class's directions,
 at the distance of the linear law clipped into the admissible part of that ray.
 
+**The elbow.** In the arm plane joint 2 sees the wrist centre at (s·t, W_z - d1), t = sqrt(r² - d4²), and
+joint 4's axis d5 from it along a direction e that turns with joint 1 when the tool is not vertical.
+:func:`.arm.span_bounds` bounds r, for every e joint 1 can give, so that D stays in the range
+:func:`elbow_limits` asks for: r <= outer (a disk round W's xy, convex in c) and r >= inner (the outside of
+one, which joins the reach hole's disk). They are sufficient conditions, exact for a vertical tool and some
+millimetres to centimetres short of the true boundary for a tilted one (the check at the samples,
+``_arm_check``, has the last word; where the bound finds no reach at all a sample is not steered, as on
+the paper's line, whose wrist centre is 1.15 m above the shoulder with the tool tilted 26°, and the check
+decides). Seen from above, in the carriage's plane::
+
+             . - ~ ~ ~ - .        the carriage c inside the outer disk round W's xy (radius outer:
+          .'      ___      '.     the elbow in reach, out of its band) and outside the hole round
+         /      /     \      \    it (d4 and its margins, or the folded side's inner bound); the
+        |      |   W   |    c |   rows: a polygon inside the outer disk, its vertices on the circle
+         \      \ ___ /      /    at the angles :data:`FAN` (1° to 60°, finer near it) from the
+          '.               .'     iterate's direction seen from W, closed by the cone of the two
+             ' - ~ ~ ~ - '        outermost at W
+
+The outer disk is convex, so its rows are an *inner* polygon: every vertex lies on the circle, so the
+polygon lies in the disk, and the iterate lies on the segment from W to the vertex in its own direction, so
+in the polygon. So every iterate keeps the elbow in reach, the previous iterate is feasible for the next
+program and the cost never rises, as with the half-planes of the disks. A vertex at the iterate would stop
+a law that rides the circle from sliding along it; the chords next to it are a degree long, so it can slide
+(to within a degree of the circle's normal). Rows are added only where needed: at samples within
+:data:`OUTER_BAND` of the circle at the iterate, and where a program's law leaves the disk (that law is not
+accepted: the program is solved again with the polygon there too, at the same iterate). Where the whole box
+lies in the disk there is nothing to add; where no carriage position in the box is within the disk, the
+finding is ``reach`` (or ``elbow``) when the closed-form IK at the nearest one confirms it.
+
 Between constraint samples the law is checked by :func:`clearance_between`: per sub-interval
 the exact distance of the chord of ρ from the axis less a bound on the path's bow (h²/8 times
 a bound on |ρ̈|: the spline's acceleration is linear on a piece, the flange's is measured);
 where it dips the rows keep more clearance and the law is solved again. The box holds on the
 whole law (every piece's Bézier control points lie in it) and the speed and acceleration
-limits on every piece (:mod:`.spline`).
+limits on every piece (:mod:`.spline`). The elbow's bounds are proved between the samples by
+:func:`elbow_between` (the chord of ρ_w, its bow, and each bound evaluated on the same grid), and the
+outer rows or the hole's keep more margin where it dips.
+
+**The wrist band** (|sin q5| >= sin(wrist)) is not steered: it is checked at the samples (``wrist``). It
+is a condition on joint 1's angle alone (cos q5 = z6 · z1), whose level sets in c are the rays tangent to
+the d4 circle round W; steering it would need the half-plane of the nearest boundary ray on the iterate's
+side, which this law does not add yet.
 
 **Findings**, per segment: ``start-inside``/``end-inside`` (a taught base leaves the flange
 within r_C + margin), ``rail`` (at some instant the disk covers every corner of the box),
 ``crossing`` (no path inside the box joins the taught ends: the disk cuts the box in two
-with the ends on opposite sides), ``reach`` (the wrist centre's disk blocks the way, or the
-law leaves the arm's outer reach, checked with the closed-form IK of the taught branch at
-every constraint sample), ``winding`` (the box does not allow the taught class: the turns
-it allows), ``cart-limits`` (the axis and a value of its limit that passes), ``wrist`` and
-``elbow`` (the law enters a band, checked like the reach).
+with the ends on opposite sides), ``reach`` (the wrist centre's disk blocks the way, or no carriage
+position in the box keeps the elbow in reach at some instant, or the law leaves the arm's reach where the
+bound did not steer it: the closed-form IK of the taught branch at every constraint sample), ``winding``
+(the box does not allow the taught class: the turns it allows), ``cart-limits`` (the axis and a value of
+its limit that passes), ``elbow`` (no carriage position keeps q3 out of its band at some instant, or the
+law enters it where not steered) and ``wrist`` (the law enters its band, checked like the reach).
 """
 
 from __future__ import annotations
@@ -307,8 +348,10 @@ def _class_turns(robot, motion: SegmentMotion, start: np.ndarray, end: np.ndarra
     return np.array(out)
 
 
-def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: float = 0.0) -> Geometry | Finding:
-    """Segment ``j``'s geometry, class and first iterate, or the finding that says why it has none."""
+def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: float = 0.0,
+              elbow: bool = False) -> Geometry | Finding:
+    """Segment ``j``'s geometry, class and first iterate, or the finding that says why it has none; ``elbow``:
+    with the elbow's bounds (UR arms)."""
     motion, robot = problem.motions[j], problem.robot
     times = problem.grids[j]
     (x_lo, x_hi), (y_lo, y_hi) = problem.travel
@@ -373,6 +416,9 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
         wrist_radius = np.full(len(times), planning_radius(w_step, kin.d4 + margin, speed, dt))
         wrist_radius = _admit_ends(np.linalg.norm(wrist - start, axis=1), np.linalg.norm(wrist - end, axis=1),
                                    wrist_radius, kin.d4)
+    if robot.analytic is not None and elbow:
+        assert wrist is not None and wrist_radius is not None
+        kin = robot.analytic
         branch = int(branch_of(kin, motion.q_start[2:]))
         flange = np.zeros((len(times), 4, 4))
         flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
@@ -392,6 +438,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
             if isinstance(beyond, Finding):
                 return beyond
             outer_bound, outer = np.where(beyond, np.inf, outer_bound), np.where(beyond, np.inf, outer)
+    if wrist is not None:
         offset, offset_radius = centre - wrist, wrist_radius
     # -- the classes -------------------------------------------------------------------------
     box_lo, box_hi = centre - box_c_hi, centre - box_c_lo
@@ -922,9 +969,37 @@ def _arm_check(problem, geo: Geometry, cart: np.ndarray) -> Finding | None:
 # -- the law ---------------------------------------------------------------------------------
 
 
+#: The reasons of the arm's own conditions, on which a law planned without the elbow's bounds is planned again
+#: with them.
+ELBOW_REASONS = (Reason.REACH, Reason.ELBOW)
+
+
 def solve(problem: CartProblem) -> CartLaw:
-    """The corridor law with two cart axes (see the module docstring)."""
+    """The corridor law with two cart axes (see the module docstring).
+
+    The law is first planned without the elbow's bounds (they are sufficient conditions, short of the truth
+    for tilted tools), as the one-axis corridor first plans with the reach hole alone; segments whose law the
+    check then finds out of the arm's reach or in the elbow band are planned again with them. A segment that
+    this second law cannot plan for another reason keeps the first finding.
+    """
     started = time.perf_counter()
+    count = len(problem.motions)
+    out, iterations, programs, converged = _plan(problem, [False] * count)
+    steer = [isinstance(s, Finding) and s.reason in ELBOW_REASONS for s in out]
+    if problem.robot.analytic is not None and any(steer):
+        first = out
+        out, more, more_programs, converged = _plan(problem, steer)
+        iterations, programs = iterations + more, programs + more_programs
+        out = [a if steer[j] and isinstance(b, Finding) and b.reason not in ELBOW_REASONS + (Reason.WRIST,) else b
+               for j, (a, b) in enumerate(zip(first, out))]
+    segments = tuple(s if s is not None else _generic_limits(problem, j) for j, s in enumerate(out))
+    note = f"{programs} convex program(s)"
+    return CartLaw("corridor", segments, time.perf_counter() - started, iterations, converged, note)
+
+
+def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Finding | None], int, int, bool]:
+    """Per segment its law or finding, the interior-point iterations and convex programs, and whether every run
+    converged; ``elbow``: per segment, with the elbow's bounds."""
     count = len(problem.motions)
     extra, extra_wrist, extra_outer = [0.0] * count, [0.0] * count, [0.0] * count
     rest = _rests(problem)
@@ -935,7 +1010,7 @@ def solve(problem: CartProblem) -> CartLaw:
         geometry: dict[int, Geometry] = {}
         out = [None] * count
         for j in range(count):
-            g = _geometry(problem, j, extra[j], extra_wrist[j], extra_outer[j])
+            g = _geometry(problem, j, extra[j], extra_wrist[j], extra_outer[j], elbow[j])
             if isinstance(g, Finding):
                 out[j] = g
             else:
@@ -1014,9 +1089,7 @@ def solve(problem: CartProblem) -> CartLaw:
                                     note=f"class {geo.n:+d}, {solved.programs} convex program(s)")
         if not dipped:
             break
-    segments = tuple(s if s is not None else _generic_limits(problem, j) for j, s in enumerate(out))
-    note = f"{programs} convex program(s)"
-    return CartLaw("corridor", segments, time.perf_counter() - started, iterations, converged_all, note)
+    return out, iterations, programs, converged_all
 
 
 # -- when the limits admit no law ------------------------------------------------------------
