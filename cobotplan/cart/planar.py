@@ -72,7 +72,8 @@ decides). Seen from above, in the carriage's plane::
 
 The outer disk is convex, so its rows are an *inner* polygon: every vertex lies on the circle, so the
 polygon lies in the disk, and the iterate lies on the segment from W to the vertex in its own direction, so
-in the polygon. So every iterate keeps the elbow in reach, the previous iterate is feasible for the next
+in the polygon. So every iterate keeps the elbow in reach (the first one, a path of the class clipped into
+the disk along its rays, wherever that ray meets the disk), the previous iterate is feasible for the next
 program and the cost never rises, as with the half-planes of the disks. A vertex at the iterate would stop
 a law that rides the circle from sliding along it; the chords next to it are a degree long, so it can slide
 (to within a degree of the circle's normal). Rows are added only where needed: at samples within
@@ -80,6 +81,11 @@ a law that rides the circle from sliding along it; the chords next to it are a d
 accepted: the program is solved again with the polygon there too, at the same iterate). Where the whole box
 lies in the disk there is nothing to add; where no carriage position in the box is within the disk, the
 finding is ``reach`` (or ``elbow``) when the closed-form IK at the nearest one confirms it.
+
+The bounds fall short of the truth for a tilted tool, so, as the one-axis corridor first plans with the
+reach hole alone, the law is first planned without them and checked; the segments the check finds out of
+reach or in the elbow band (``reach``, ``elbow``) are planned again with them (:func:`solve`). A program
+the law plans without them keeps its law exactly.
 
 Between constraint samples the law is checked by :func:`clearance_between`: per sub-interval
 the exact distance of the chord of ρ from the axis less a bound on the path's bow (h²/8 times
@@ -90,10 +96,12 @@ limits on every piece (:mod:`.spline`). The elbow's bounds are proved between th
 :func:`elbow_between` (the chord of ρ_w, its bow, and each bound evaluated on the same grid), and the
 outer rows or the hole's keep more margin where it dips.
 
-**The wrist band** (|sin q5| >= sin(wrist)) is not steered: it is checked at the samples (``wrist``). It
-is a condition on joint 1's angle alone (cos q5 = z6 · z1), whose level sets in c are the rays tangent to
-the d4 circle round W; steering it would need the half-plane of the nearest boundary ray on the iterate's
-side, which this law does not add yet.
+**The wrist band** (|sin q5| >= sin(wrist)) is not steered on two axes: it is checked at the samples
+(``wrist``). It is a condition on joint 1's angle alone (cos q5 = z6 · z1), and the carriage positions of
+one angle θ are a half-line tangent to the d4 circle round W (ρ_w · z1(θ) = d4): the band's edges are such
+half-lines, and the admissible set between two of them is not convex near the circle. Steering it would
+take, per sample, the edges' lines on the iterate's side, each within the half-plane where its line
+separates the angles below θ from those above; this law does not add those rows.
 
 **Findings**, per segment: ``start-inside``/``end-inside`` (a taught base leaves the flange
 within r_C + margin), ``rail`` (at some instant the disk covers every corner of the box),
