@@ -190,3 +190,35 @@ def robot_targets(robot, positions, rotations, cart):
     shifted = np.array(positions, float)
     shifted[:, :2] -= cart
     return base_targets(robot, shifted, rotations, np.zeros(len(cart)))
+
+
+def test_a_law_that_passes_without_the_elbows_bounds_is_planned_without_them(monkeypatch):
+    """tests/data/two_axes/planar_xy.yaml (a tilted tool, its wrist centre high above the shoulder, where the
+    bound on the elbow's span is far short of the truth) plans as before: its law never asks for the bounds."""
+    from two_axes import PLANAR_XY
+
+    from cobotplan.plan import plan_program
+    from cobotplan.program import load_program
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the elbow's bounds were asked for")
+
+    program = load_program(PLANAR_XY)
+    monkeypatch.setattr(planar, "span_bounds", refuse)
+    result = plan_program(program)
+    assert result.ok, result.findings
+    monkeypatch.undo()
+    # and with them segment B -> C could not keep to the elbow's disk: the bound at some instant
+    # leaves less than the law's own distance
+    problem = result.problem
+    geo = planar._geometry(problem, 1, 0.0, 0.0, 0.0, elbow=True)
+    assert not isinstance(geo, Finding) and geo.outer_bound is not None
+    law_distance = np.linalg.norm(geo.wrist - result_cart(result, problem, 1, geo.times), axis=1)
+    assert np.any(law_distance > geo.outer_bound)
+
+
+def result_cart(result, problem, j: int, times: np.ndarray) -> np.ndarray:
+    """The plan's carriage (x, y) [m] at ``times`` of segment ``j``, interpolated from its rows."""
+    rows = result.trajectory
+    t, q = np.asarray(rows.times), np.asarray(rows.joints)
+    return np.column_stack([np.interp(times, t, q[:, 0]), np.interp(times, t, q[:, 1])])
