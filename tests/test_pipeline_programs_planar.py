@@ -629,3 +629,37 @@ def test_keep_in_reach_is_reach_unsteered_and_on_one_axis(keep_rows, tmp_path, m
     assert result.exit_code == 1 and not out.exists(), result.output
     assert ("segment 1 (A -> B): reach: at t = 4.834 s the flange is out of the arm's reach from the carriage at "
             "(0.8515, -0.0000) m") in " ".join(result.output.split()), result.output
+
+
+# -- the wrist band on two axes: steered --------------------------------------------------------------------------
+
+
+def test_the_wrist_band_is_steered_on_two_axes(tmp_path, monkeypatch):
+    """programs/ur10_wrist_band.yaml (a horizontal tool: the cart moves q5 through joint 1) on an x-y carriage
+    (y travel ±0.3 m, the same arm joints): the law keeps |sin q5| >= sin(0.25) at the rows and at 1 kHz between
+    them (the joints of the rows, and pinocchio's forward kinematics on the taught path); the law that only
+    checks the band (no rows for it) enters it and is refused with wrist."""
+    from two_axes import two_axis_twin
+
+    from cobotplan.cart import planar
+
+    twin = two_axis_twin(PROGRAMS / "ur10_wrist_band.yaml", tmp_path / "wrist_xy.yaml", y_limits=(-0.3, 0.3))
+    band = load(twin)["singularity"]["wrist"]
+    assert band == 0.25
+    out, dense = tmp_path / "wrist.csv", tmp_path / "dense.csv"
+    assert plan(twin, out).exit_code == 0
+    result = invoke("plan", str(twin), "--rate", "1000", "-o", str(dense))
+    assert result.exit_code == 0, result.output
+    check_trajectory(twin, out)
+    for path in (out, dense):
+        _, rows = read_csv(path)
+        assert np.abs(np.sin(rows[:, 7])).min() >= math.sin(band)  # q5 (after t, x, y, q1..q4)
+        assert rows[:, 2].min() >= -0.3 and rows[:, 2].max() <= 0.3
+    _, rows = read_csv(out)
+    assert np.abs(np.sin(rows[:, 7])).min() < math.sin(band) + 5e-3  # it rides the band's edge
+
+    monkeypatch.setattr(planar.WristBand, "of", staticmethod(lambda *args, **kwargs: None))
+    result = plan(twin, tmp_path / "unsteered.csv")
+    assert result.exit_code == 1, result.output
+    assert re.search(r"segment 1 \(A -> B\): wrist: at t = [0-9.]+ s the base path puts q5 inside the wrist band "
+                     r"\(\|sin q5\| = 0\.2[0-4][0-9]{2}\)", " ".join(result.output.split())), result.output

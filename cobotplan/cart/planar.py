@@ -11,7 +11,8 @@ the flange relative to the axis with the carriage at (0, 0). The law keeps
 * for UR arms, the wrist centre's distance r = |W_xy - axis_xy| within the disk where the elbow keeps within
   the arm's reach and out of its band (the elbow's span D from joint 2 to joint 4 at most a2 + a3 less
   :data:`.obstacles.REACH_MARGIN`, or the band's, on the stretched side), and beyond the disk where it does on
-  the folded side (a larger hole); see *The elbow* below;
+  the folded side (a larger hole); joint 1's angle out of the wrist band; see *The elbow* and *The wrist
+  band* below;
 * c inside the box of axis travel, which in ρ moves with the flange;
 * each axis within its speed and acceleration limits; the taught carriage position at every
   waypoint; position and speed continuous across interior waypoints; rest only where the
@@ -84,7 +85,8 @@ finding is ``reach`` (or ``elbow``) when the closed-form IK at the nearest one c
 
 The bounds fall short of the truth for a tilted tool, so, as the one-axis corridor first plans with the
 reach hole alone, the law is first planned without them and checked; the segments the check finds out of
-reach or in the elbow band (``reach``, ``elbow``) are planned again with them (:func:`solve`). A program
+reach or in a band (``reach``, ``elbow``, ``wrist``) are planned again with them and the wrist band's rows
+(:func:`solve`). A program
 the law plans without them keeps its law exactly.
 
 Between constraint samples the law is checked by :func:`clearance_between`: per sub-interval
@@ -96,12 +98,19 @@ limits on every piece (:mod:`.spline`). The elbow's bounds are proved between th
 :func:`elbow_between` (the chord of ρ_w, its bow, and each bound evaluated on the same grid), and the
 outer rows or the hole's keep more margin where it dips.
 
-**The wrist band** (|sin q5| >= sin(wrist)) is not steered on two axes: it is checked at the samples
-(``wrist``). It is a condition on joint 1's angle alone (cos q5 = z6 · z1), and the carriage positions of
-one angle θ are a half-line tangent to the d4 circle round W (ρ_w · z1(θ) = d4): the band's edges are such
-half-lines, and the admissible set between two of them is not convex near the circle. Steering it would
-take, per sample, the edges' lines on the iterate's side, each within the half-plane where its line
-separates the angles below θ from those above; this law does not add those rows.
+**The wrist band** (|sin q5| >= sin(wrist)) is a condition on joint 1's angle alone: cos q5 = z6 · z1 =
+h sin(q1 - ψ), so q1 - ψ must stay within β = asin(cos(wrist) / h) of 0 or π (:class:`WristBand`). The
+carriage positions of one q1 = θ are a half-line tangent to the d4 circle round W (ρ_w · z1(θ) = d4,
+s ρ_w · x1(θ) >= 0), and within the half-plane s ρ_w · x1(θ) >= 0 its line separates the angles below θ
+from those above. So per sample, for each edge of the allowed arc that holds the iterate's q1 (less a
+margin: the edges' move to the neighbouring samples and :data:`WRIST_PAD`) and is within
+:data:`WRIST_ZONE` of it, the rows are that edge's line on the iterate's side and the half-plane where it
+separates: every point of them keeps q1 on the allowed side of the edge, and the iterate is one of them.
+These rows come with the elbow's bounds, in the second pass, and only where the program sets
+``singularity.wrist``. An iterate whose law still enters the band at a sample (an edge beyond the zone)
+ends the pass; between samples the band is checked on a grid four times finer (:func:`wrist_between`), and
+the margin grows where the law enters it. A wrist band through which the first pass's law went is thus
+steered; the check at the samples (``wrist``) has the last word.
 
 **Findings**, per segment: ``start-inside``/``end-inside`` (a taught base leaves the flange
 within r_C + margin), ``rail`` (at some instant the disk covers every corner of the box),
@@ -111,7 +120,7 @@ position in the box keeps the elbow in reach at some instant, or the law leaves 
 bound did not steer it: the closed-form IK of the taught branch at every constraint sample), ``winding``
 (the box does not allow the taught class: the turns it allows), ``cart-limits`` (the axis and a value of
 its limit that passes), ``elbow`` (no carriage position keeps q3 out of its band at some instant, or the
-law enters it where not steered) and ``wrist`` (the law enters its band, checked like the reach).
+law enters it where not steered) and ``wrist`` (the law enters its band: checked like the reach).
 """
 
 from __future__ import annotations
@@ -126,6 +135,7 @@ import numpy as np
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
 from ..robot.model import base_targets
+from ..robot.ur import wrap_angle
 from ..threshold import boundary
 from . import corridor as one_axis
 from .arm import arm_geometry, branch_of, elbow_thresholds, span_bounds
@@ -195,6 +205,7 @@ class Geometry:
         outer_bound: The bound itself [m] at the samples (M,), or None.
         inner_bound: The elbow's folded side's bound [m] the wrist centre keeps beyond (M,; 0 where none), held
             in ``wrist_radius`` with the hole's margins, or None.
+        band: The wrist band (:class:`WristBand`) when it is steered, or None.
     """
 
     motion: SegmentMotion
@@ -213,6 +224,7 @@ class Geometry:
     outer: np.ndarray | None = None
     outer_bound: np.ndarray | None = None
     inner_bound: np.ndarray | None = None
+    band: WristBand | None = None
 
 
 def _limits(problem) -> tuple[tuple[float | None, float | None], tuple[float | None, float | None]]:
@@ -239,6 +251,118 @@ def _admit_ends(distance_start: np.ndarray, distance_end: np.ndarray, radius: np
         r[run] = dd[run] * (1.0 - 1e-12)
         radius[order] = r
     return radius
+
+
+#: Angle [rad] the wrist band's edges are kept from, beyond the edges' own move to the neighbouring samples.
+WRIST_PAD = 2e-3
+#: An edge of the band gets its rows at a sample where the iterate's joint 1 is closer to it than this [rad]
+#: (and the iterate lies where the edge's line separates the angles on either side).
+WRIST_ZONE = 0.5 * math.pi - 0.1
+
+
+@dataclass(frozen=True)
+class WristBand:
+    """The wrist band of the taught branch at the constraint samples, as joint 1's angles (DH base frame).
+
+    cos q5 = z6 · z1 = h sin(q1 - ψ) (h = |z6_xy|, ψ its angle), so |sin q5| >= sin(wrist) is q1 - ψ within β =
+    asin(cos(wrist) / h) of 0 or of π (no band where h <= cos(wrist)). The carriage positions c of one q1 = θ
+    are the half-line ρ · z1(θ) = d4, s ρ · x1(θ) >= 0 (ρ = W_xy - c in the DH base, s the shoulder sign):
+    within the half-plane s ρ · x1(θ) >= 0 that line separates the q1 below θ from those above (the sign of
+    s (ρ · z1(θ) - d4) is that of θ - q1).
+
+    Attributes:
+        wrist: W_xy with the carriage at (0, 0) [m] (M, 2), DH base.
+        rail: The world's x and y axes in the DH base's xy (2, 2): ρ = wrist - cart @ rail.
+        psi, beta: ψ and β [rad] (M,); beta NaN where there is no band.
+        margin: Angle [rad] the rows keep from the edges (M,).
+        shoulder: s per sample (M,).
+        d4: The shoulder offset [m].
+        cos_band: cos(wrist).
+    """
+
+    wrist: np.ndarray
+    rail: np.ndarray
+    psi: np.ndarray
+    beta: np.ndarray
+    margin: np.ndarray
+    shoulder: np.ndarray
+    d4: float
+    cos_band: float
+
+    @staticmethod
+    def of(robot, flange: np.ndarray, branch: int, band: float, extra: float) -> WristBand | None:
+        """The band at world flange poses (M, 4, 4) with the carriage at (0, 0), or None (no band asked)."""
+        if band <= 0.0:
+            return None
+        kin = robot.analytic
+        geom = arm_geometry(robot, flange, branch)
+        rot = (robot.mount.homogeneous @ kin.base)[:3, :3]
+        rail = np.array([rot[0, :2], rot[1, :2]])  # world x and y in the DH base
+        z6 = geom.tool_axis
+        h = np.hypot(z6[:, 0], z6[:, 1])
+        psi = np.arctan2(z6[:, 1], z6[:, 0])
+        cos_band = math.cos(band)
+        with np.errstate(invalid="ignore"):
+            beta = np.where(h > cos_band, np.arcsin(np.minimum(cos_band / h, 1.0)), np.nan)
+        move = np.abs(wrap_angle(np.diff(psi))) + np.abs(np.nan_to_num(np.diff(beta)))
+        near = np.maximum(np.r_[move[:1], move], np.r_[move, move[-1:]]) if len(move) else np.zeros(len(psi))
+        return WristBand(geom.wrist_centre[:, :2].copy(), rail, psi, beta, near + WRIST_PAD + extra,
+                         np.full(len(psi), geom.shoulder_sign), kin.d4, cos_band)
+
+    def join(self, other: WristBand) -> WristBand:
+        return WristBand(np.concatenate([self.wrist, other.wrist]), self.rail, np.r_[self.psi, other.psi],
+                         np.r_[self.beta, other.beta], np.r_[self.margin, other.margin],
+                         np.r_[self.shoulder, other.shoulder], self.d4, self.cos_band)
+
+    def rho(self, cart: np.ndarray) -> np.ndarray:
+        return self.wrist - cart @ self.rail
+
+    def joint1(self, cart: np.ndarray) -> np.ndarray:
+        """q1 [rad] of the branch at carriage positions ``cart`` (M, 2) (NaN inside the reach hole)."""
+        rho = self.rho(cart)
+        r2 = np.sum(rho * rho, axis=1)
+        with np.errstate(invalid="ignore"):
+            vx = self.shoulder * np.sqrt(r2 - self.d4**2)
+        return np.arctan2(vx * rho[:, 1] + self.d4 * rho[:, 0], vx * rho[:, 0] - self.d4 * rho[:, 1])
+
+    def inside(self, cart: np.ndarray) -> np.ndarray:
+        """Samples where carriage positions ``cart`` (M, 2) put q5 inside the band (|cos q5| > cos(wrist))."""
+        h = self.cos_band / np.sin(np.where(np.isnan(self.beta), 0.5 * math.pi, self.beta))  # |z6_xy|
+        with np.errstate(invalid="ignore"):
+            return ~np.isnan(self.beta) & (np.abs(h * np.sin(self.joint1(cart) - self.psi)) > self.cos_band)
+
+    def rows(self, knots: np.ndarray, times: np.ndarray, cart: np.ndarray) -> list[Rows]:
+        """At the iterate ``cart`` (M, 2), per sample and per edge of the allowed arc that holds its q1 (less the
+        margin) near enough: the edge's line on the iterate's side and the half-plane where it separates."""
+        q1 = self.joint1(cart)
+        rho = self.rho(cart)
+        delta = wrap_angle(q1 - self.psi)
+        with np.errstate(invalid="ignore"):
+            centre = np.where(np.abs(delta) <= self.beta, self.psi,
+                              np.where(np.abs(wrap_angle(delta - math.pi)) <= self.beta, self.psi + math.pi, np.nan))
+        half = self.beta - self.margin
+        a_rows, b_rows, idx = [], [], []
+        for edge, allowed in ((centre + half, 1.0), (centre - half, -1.0)):  # the upper edge: q1 below it
+            with np.errstate(invalid="ignore"):
+                x1 = np.column_stack([np.cos(edge), np.sin(edge)])
+                z1 = np.column_stack([np.sin(edge), -np.cos(edge)])
+                side = self.shoulder * (np.sum(rho * z1, axis=1) - self.d4) * allowed  # >= 0 where allowed
+                ahead = self.shoulder * np.sum(rho * x1, axis=1)
+                use = (half > 0.0) & (np.abs(wrap_angle(edge - q1)) < WRIST_ZONE) & (side >= 0.0) & (ahead >= 0.0)
+            k = np.flatnonzero(use)
+            # allowed · s · (ρ · z1 - d4) >= 0 and s ρ · x1 >= 0, with ρ = wrist - cart @ rail
+            for normal, offset in ((allowed * self.shoulder[k, None] * z1[k], allowed * self.shoulder[k] * self.d4),
+                                   (self.shoulder[k, None] * x1[k], np.zeros(len(k)))):
+                a_rows.append(normal)
+                b_rows.append(offset)
+                idx.append(k)
+        if not idx or not sum(len(k) for k in idx):
+            return []
+        normal, offset, k = np.concatenate(a_rows), np.concatenate(b_rows), np.concatenate(idx)
+        # n · (W - R c) >= b  <=>  (R n) · c <= n · W - b
+        along = normal @ self.rail.T
+        hi = np.sum(normal * self.wrist[k], axis=1) - offset
+        return [planar_value_rows(knots, times[k], along[:, 0], along[:, 1], np.full(len(k), -np.inf), hi)]
 
 
 def _admit_ends_outer(distance_start: np.ndarray, distance_end: np.ndarray, radius: np.ndarray) -> np.ndarray:
@@ -357,7 +481,7 @@ def _class_turns(robot, motion: SegmentMotion, start: np.ndarray, end: np.ndarra
 
 
 def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: float = 0.0,
-              elbow: bool = False) -> Geometry | Finding:
+              elbow: bool = False, extra_band: float = 0.0) -> Geometry | Finding:
     """Segment ``j``'s geometry, class and first iterate, or the finding that says why it has none; ``elbow``:
     with the elbow's bounds (UR arms)."""
     motion, robot = problem.motions[j], problem.robot
@@ -414,7 +538,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
     wrist = wrist_radius = None
     reach = 0.0
     offset = offset_radius = None
-    outer = outer_bound = inner_bound = None
+    outer = outer_bound = inner_bound = wrist_band = None
     if robot.analytic is not None:
         kin = robot.analytic
         wrist = _wrist_centres(robot, positions, rotations)[:, :2] - np.asarray(robot.axis_xy, float)
@@ -431,6 +555,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
         flange = np.zeros((len(times), 4, 4))
         flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
         span = span_bounds(arm_geometry(robot, flange, branch), *elbow_limits(problem, kin))
+        wrist_band = WristBand.of(robot, flange, branch, float(getattr(problem, "wrist", 0.0) or 0.0), extra_band)
         d_w_start, d_w_end = np.linalg.norm(wrist - start, axis=1), np.linalg.norm(wrist - end, axis=1)
         if np.any(span.inner > 0.0):  # the elbow's folded side: a larger hole, as the hole is
             inner_bound = span.inner
@@ -530,7 +655,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
     initial = centre - r[:, None] * u
     initial[0], initial[-1] = start, end
     return Geometry(motion, times, centre, radius, wrist, wrist_radius, start, end, keep, reach, want, n, initial,
-                    outer, outer_bound, inner_bound)
+                    outer, outer_bound, inner_bound, wrist_band)
 
 
 def _no_class(problem, motion: SegmentMotion, times: np.ndarray, stuck: int, box_lo: np.ndarray,
@@ -626,6 +751,7 @@ class _Run:
     initial: np.ndarray
     outer: np.ndarray | None = None
     near_outer: np.ndarray | None = None
+    band: WristBand | None = None
 
 
 def _box_distance(centre: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -674,8 +800,18 @@ def _prepare_run(problem, run: list[int], geometry: dict[int, Geometry], rest: l
         corners = np.array([[x, y] for x in (x_lo, x_hi) for y in (y_lo, y_hi)])
         farthest = np.max(np.linalg.norm(wrist[:, None, :] - corners[None], axis=2), axis=1)
         near_outer = farthest > outer  # the disk does not hold the whole box: a row may bind
+    bands = [g.band for g in geos]
+    band = None
+    if any(b is not None for b in bands):
+        first = next(b for b in bands if b is not None)
+        for g, b in zip(geos, bands):
+            m = len(g.times)
+            b = b if b is not None else dataclasses.replace(  # a segment without the band: no rows
+                first, wrist=np.zeros((m, 2)), psi=np.zeros(m), beta=np.full(m, np.nan), margin=np.zeros(m),
+                shoulder=np.ones(m))
+            band = b if band is None else band.join(b)
     return _Run(knots, times, centre, radius, wrist, wrist_radius, near, near_wrist, hessian,
-                np.array(sorted(set(fixed))), z_fixed, tuple(rows), initial, outer, near_outer)
+                np.array(sorted(set(fixed))), z_fixed, tuple(rows), initial, outer, near_outer, band)
 
 
 def _limit_rows(data: _Run, velocity, acceleration) -> list[Rows]:
@@ -789,6 +925,8 @@ def _solve_run(data: _Run, velocity, acceleration, max_programs: int = CCP_ITERA
     programs = 0
     for _program in range(max_programs):
         disks = _disk_rows(data, cart)
+        if data.band is not None:
+            disks += data.band.rows(data.knots, data.times, cart)
         for _round in range(OUTER_ROUNDS):
             qp = BandedQP(data.hessian, _merged(static + disks + _outer_rows(data, cart, active)), data.fixed,
                           data.z_fixed)
@@ -801,6 +939,8 @@ def _solve_run(data: _Run, velocity, acceleration, max_programs: int = CCP_ITERA
             trial[data.fixed] = data.z_fixed[data.fixed]
             candidate = PlanarSpline.from_unknowns(data.knots, trial)
             new = candidate.at(data.times)[0]
+            if data.band is not None and np.any(data.band.inside(new)):  # out of the rows' reach: no iterate
+                return _Solved(spline, iterations, programs, False)
             missed = _outside(data, new) & ~active
             if not missed.any():
                 break
@@ -915,6 +1055,23 @@ def elbow_between(problem, geo: Geometry, cart_at, cart_acceleration: float,
     return within, beyond
 
 
+def wrist_between(problem, geo: Geometry, cart_at, substeps: int = 2 * BETWEEN_SUBSTEPS) -> bool:
+    """Whether the law enters the wrist band between the constraint samples of segment ``geo``, on a grid
+    ``substeps`` times finer (exact there; the band's edges move smoothly with the flange's orientation)."""
+    assert geo.band is not None
+    robot, motion = problem.robot, geo.motion
+    times = geo.times
+    n = len(times) - 1
+    if n < 1:
+        return False
+    t = np.interp(np.arange(substeps * n + 1) / substeps, np.arange(n + 1), times)
+    positions, rotations = motion.pose_at(t)
+    flange = np.zeros((len(t), 4, 4))
+    flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
+    band = WristBand.of(robot, flange, int(branch_of(robot.analytic, motion.q_start[2:])), problem.wrist, 0.0)
+    return band is not None and bool(np.any(band.inside(cart_at(t))))
+
+
 def _spline_acceleration_bound(spline: PlanarSpline) -> float:
     """max |c̈| [m/s²] of the law: c̈ is linear on a piece, so its ends bound it."""
     k = spline.knots
@@ -977,18 +1134,18 @@ def _arm_check(problem, geo: Geometry, cart: np.ndarray) -> Finding | None:
 # -- the law ---------------------------------------------------------------------------------
 
 
-#: The reasons of the arm's own conditions, on which a law planned without the elbow's bounds is planned again
-#: with them.
-ELBOW_REASONS = (Reason.REACH, Reason.ELBOW)
+#: The reasons of the arm's own conditions, on which a law planned without the elbow's bounds and the wrist
+#: band's rows is planned again with them.
+ELBOW_REASONS = (Reason.REACH, Reason.ELBOW, Reason.WRIST)
 
 
 def solve(problem: CartProblem) -> CartLaw:
     """The corridor law with two cart axes (see the module docstring).
 
     The law is first planned without the elbow's bounds (they are sufficient conditions, short of the truth
-    for tilted tools), as the one-axis corridor first plans with the reach hole alone; segments whose law the
-    check then finds out of the arm's reach or in the elbow band are planned again with them. A segment that
-    this second law cannot plan for another reason keeps the first finding.
+    for tilted tools) and the wrist band's rows, as the one-axis corridor first plans with the reach hole
+    alone; segments whose law the check then finds out of the arm's reach or in a band are planned again
+    with them. A segment that this second law cannot plan for another reason keeps the first finding.
     """
     started = time.perf_counter()
     count = len(problem.motions)
@@ -998,7 +1155,7 @@ def solve(problem: CartProblem) -> CartLaw:
         first = out
         out, more, more_programs, converged = _plan(problem, steer)
         iterations, programs = iterations + more, programs + more_programs
-        out = [a if steer[j] and isinstance(b, Finding) and b.reason not in ELBOW_REASONS + (Reason.WRIST,) else b
+        out = [a if steer[j] and isinstance(b, Finding) and b.reason not in ELBOW_REASONS else b
                for j, (a, b) in enumerate(zip(first, out))]
     segments = tuple(s if s is not None else _generic_limits(problem, j) for j, s in enumerate(out))
     note = f"{programs} convex program(s)"
@@ -1009,7 +1166,7 @@ def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Fi
     """Per segment its law or finding, the interior-point iterations and convex programs, and whether every run
     converged; ``elbow``: per segment, with the elbow's bounds."""
     count = len(problem.motions)
-    extra, extra_wrist, extra_outer = [0.0] * count, [0.0] * count, [0.0] * count
+    extra, extra_wrist, extra_outer, extra_band = [0.0] * count, [0.0] * count, [0.0] * count, [0.0] * count
     rest = _rests(problem)
     velocity, acceleration = _limits(problem)
     iterations, programs, converged_all = 0, 0, True
@@ -1018,7 +1175,7 @@ def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Fi
         geometry: dict[int, Geometry] = {}
         out = [None] * count
         for j in range(count):
-            g = _geometry(problem, j, extra[j], extra_wrist[j], extra_outer[j], elbow[j])
+            g = _geometry(problem, j, extra[j], extra_wrist[j], extra_outer[j], elbow[j], extra_band[j])
             if isinstance(g, Finding):
                 out[j] = g
             else:
@@ -1081,6 +1238,9 @@ def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Fi
                     dipped = True
                 if beyond <= 0.0:
                     extra_wrist[j] += 1e-6 - beyond
+                    dipped = True
+                if geo.band is not None and wrist_between(problem, geo, cart_at):
+                    extra_band[j] += WRIST_PAD
                     dipped = True
                 turn = joint1_turn(problem.robot, m, geo.times, cart)
                 if abs(turn - geo.turn) > TURN_RESIDUAL_TOLERANCE:
