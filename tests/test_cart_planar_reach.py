@@ -23,6 +23,7 @@ from cobotplan.cart.obstacles import REACH_MARGIN
 from cobotplan.findings import Finding
 from cobotplan.motion import segment_motion
 from cobotplan.robot import load_robot, mount_placement
+from cobotplan.robot.ur import wrap_angle
 
 MOUNTS = {"upright": ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]), "inverted": ([0.0, 0.0, 1.0], [math.pi, 0.0, 0.0])}
 
@@ -222,3 +223,37 @@ def result_cart(result, problem, j: int, times: np.ndarray) -> np.ndarray:
     rows = result.trajectory
     t, q = np.asarray(rows.times), np.asarray(rows.joints)
     return np.column_stack([np.interp(times, t, q[:, 0]), np.interp(times, t, q[:, 1])])
+
+
+@pytest.mark.parametrize("model", ["ur10", "ur3"])
+def test_a_band_edge_line_separates_joint_1_angles_where_the_wrist_band_rows_use_it(model):
+    """The fact the wrist band's rows rest on, held against the reference's closed-form q1: for an angle θ, the
+    carriage positions with q1 = θ are the half-line ρ · z1(θ) = d4, s ρ · x1(θ) >= 0 (ρ the wrist centre seen
+    from joint 1's axis, DH base), and within s ρ · x1(θ) >= 0 the sign of s (ρ · z1(θ) - d4) is that of
+    θ - q1 (wrapped)."""
+    from reference.kinematics import DH, solve_branch
+
+    dh = DH[model]
+    d4, d6 = dh[3], dh[5]
+    rng = np.random.default_rng(5)
+    rho = rng.uniform(-1.0, 1.0, (20000, 2))
+    rho = rho[np.hypot(rho[:, 0], rho[:, 1]) > d4 * 1.001]
+    targets = np.tile(np.eye(4), (len(rho), 1, 1))
+    targets[:, :3, :3] = np.diag([1.0, -1.0, -1.0])  # tool down: p = p5 + d6 z, z = -z_base
+    targets[:, 0, 3], targets[:, 1, 3], targets[:, 2, 3] = rho[:, 0], rho[:, 1], 0.3 - d6
+    checked = 0
+    for s1 in (1, -1):
+        q1 = solve_branch(targets, dh, (s1, 1, 1)).q[:, 0]
+        ok = np.isfinite(q1)
+        x1 = np.column_stack([np.cos(q1), np.sin(q1)])
+        s = np.sign(np.sum(rho * x1, axis=1))[ok]  # the branch's shoulder sign: vx = ρ · x1(q1)
+        assert np.all(s == s[0])
+        for theta in rng.uniform(-math.pi, math.pi, 40):
+            z1 = np.array([math.sin(theta), -math.cos(theta)])
+            ahead = s[0] * rho[ok] @ np.array([math.cos(theta), math.sin(theta)]) >= 0.0
+            side = s[0] * (rho[ok] @ z1 - d4)
+            dq = wrap_angle(theta - q1[ok])
+            sel = ahead & (np.abs(side) > 1e-9) & (np.abs(dq) > 1e-9)
+            assert np.all(np.sign(side[sel]) == np.sign(dq[sel]))
+            checked += int(sel.sum())
+    assert checked > 100000
