@@ -12,7 +12,9 @@
 * planar_ur10_keep_in_reach: the flange bulges away from the rail's line beyond the arm's reach from it; the law
   steers the carriage towards it in y so that the elbow keeps its band (the elbow's span measured by pinocchio's
   forward kinematics of the rows, at the rows and at 1 kHz between them); unsteered (the law only checked, as
-  the reach bound gives nothing), and on one axis, it is reach.
+  the reach bound gives nothing), and on one axis, it is reach;
+* programs/ur10_wrist_band.yaml on an x-y carriage: the wrist band steered, where the law that only checks it
+  is wrist.
 
 Everything physical is measured from the CSV rows and the YAML with :mod:`props` (pinocchio's forward
 kinematics of the arm, the carriage translated in x and y) and the reference's closed-form IK

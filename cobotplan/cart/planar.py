@@ -1136,7 +1136,7 @@ def _arm_check(problem, geo: Geometry, cart: np.ndarray) -> Finding | None:
 
 #: The reasons of the arm's own conditions, on which a law planned without the elbow's bounds and the wrist
 #: band's rows is planned again with them.
-ELBOW_REASONS = (Reason.REACH, Reason.ELBOW, Reason.WRIST)
+ARM_REASONS = (Reason.REACH, Reason.ELBOW, Reason.WRIST)
 
 
 def solve(problem: CartProblem) -> CartLaw:
@@ -1150,12 +1150,12 @@ def solve(problem: CartProblem) -> CartLaw:
     started = time.perf_counter()
     count = len(problem.motions)
     out, iterations, programs, converged = _plan(problem, [False] * count)
-    steer = [isinstance(s, Finding) and s.reason in ELBOW_REASONS for s in out]
+    steer = [isinstance(s, Finding) and s.reason in ARM_REASONS for s in out]
     if problem.robot.analytic is not None and any(steer):
         first = out
         out, more, more_programs, converged = _plan(problem, steer)
         iterations, programs = iterations + more, programs + more_programs
-        out = [a if steer[j] and isinstance(b, Finding) and b.reason not in ELBOW_REASONS else b
+        out = [a if steer[j] and isinstance(b, Finding) and b.reason not in ARM_REASONS else b
                for j, (a, b) in enumerate(zip(first, out))]
     segments = tuple(s if s is not None else _generic_limits(problem, j) for j, s in enumerate(out))
     note = f"{programs} convex program(s)"
