@@ -1,4 +1,4 @@
-"""The corridor law with two cart axes: the base goes round the flange on the side the taught joints say.
+r"""The corridor law with two cart axes: the base goes round the flange on the side the taught joints say.
 
 The carriage moves in x and y; joint 1's axis moves with it. Think in ρ = P_xy - axis_xy,
 the flange seen from the axis: ρ = centre(t) - c(t), c = (x, y) the carriage, centre(t)
@@ -8,6 +8,11 @@ the flange relative to the axis with the carriage at (0, 0). The law keeps
   the wrist centre W = P - d6·z6 outside the disk of radius d4 round the axis (the reach
   hole, where the two shoulder branches meet: the arm cannot change branch without
   entering it);
+* for UR arms, the wrist centre's distance r = |W_xy - axis_xy| within the disk where the elbow keeps within
+  the arm's reach and out of its band (the elbow's span D from joint 2 to joint 4 at most a2 + a3 less
+  :data:`.obstacles.REACH_MARGIN`, or the band's, on the stretched side), and beyond the disk where it does on
+  the folded side (a larger hole); joint 1's angle out of the wrist band; see *The elbow* and *The wrist
+  band* below;
 * c inside the box of axis travel, which in ρ moves with the flange;
 * each axis within its speed and acceleration limits; the taught carriage position at every
   waypoint; position and speed continuous across interior waypoints; rest only where the
@@ -48,21 +53,74 @@ half-plane keeps ρ within 90° of its iterate's direction, so the class never c
 first iterate is a path of the class: the guide angle clipped into the class's directions,
 at the distance of the linear law clipped into the admissible part of that ray.
 
+**The elbow.** In the arm plane joint 2 sees the wrist centre at (s·t, W_z - d1), t = sqrt(r² - d4²), and
+joint 4's axis d5 from it along a direction e that turns with joint 1 when the tool is not vertical.
+:func:`.arm.span_bounds` bounds r, for every e joint 1 can give, so that D stays in the range
+:func:`elbow_limits` asks for: r <= outer (a disk round W's xy, convex in c) and r >= inner (the outside of
+one, which joins the reach hole's disk). They are sufficient conditions, exact for a vertical tool and some
+millimetres to centimetres short of the true boundary for a tilted one (the check at the samples,
+``_arm_check``, has the last word; where the bound finds no reach at all a sample is not steered, as on
+the paper's line, whose wrist centre is 1.15 m above the shoulder with the tool tilted 26°, and the check
+decides). Seen from above, in the carriage's plane::
+
+             . - ~ ~ ~ - .        the carriage c inside the outer disk round W's xy (radius outer:
+          .'      ___      '.     the elbow in reach, out of its band) and outside the hole round
+         /      /     \      \    it (d4 and its margins, or the folded side's inner bound); the
+        |      |   W   |    c |   rows: a polygon inside the outer disk, its vertices on the circle
+         \      \ ___ /      /    at the angles :data:`FAN` (1° to 60°, finer near it) from the
+          '.               .'     iterate's direction seen from W, closed by the cone of the two
+             ' - ~ ~ ~ - '        outermost at W
+
+The outer disk is convex, so its rows are an *inner* polygon: every vertex lies on the circle, so the
+polygon lies in the disk, and the iterate lies on the segment from W to the vertex in its own direction, so
+in the polygon. So every iterate keeps the elbow in reach (the first one, a path of the class clipped into
+the disk along its rays, wherever that ray meets the disk), the previous iterate is feasible for the next
+program and the cost never rises, as with the half-planes of the disks. A vertex at the iterate would stop
+a law that rides the circle from sliding along it; the chords next to it are a degree long, so it can slide
+(to within a degree of the circle's normal). Rows are added only where needed: at samples within
+:data:`OUTER_BAND` of the circle at the iterate, and where a program's law leaves the disk (that law is not
+accepted: the program is solved again with the polygon there too, at the same iterate). Where the whole box
+lies in the disk there is nothing to add; where no carriage position in the box is within the disk, the
+finding is ``reach`` (or ``elbow``) when the closed-form IK at the nearest one confirms it.
+
+The bounds fall short of the truth for a tilted tool, so, as the one-axis corridor first plans with the
+reach hole alone, the law is first planned without them and checked; the segments the check finds out of
+reach or in a band (``reach``, ``elbow``, ``wrist``) are planned again with them and the wrist band's rows
+(:func:`solve`). A program
+the law plans without them keeps its law exactly.
+
 Between constraint samples the law is checked by :func:`clearance_between`: per sub-interval
 the exact distance of the chord of ρ from the axis less a bound on the path's bow (h²/8 times
 a bound on |ρ̈|: the spline's acceleration is linear on a piece, the flange's is measured);
 where it dips the rows keep more clearance and the law is solved again. The box holds on the
 whole law (every piece's Bézier control points lie in it) and the speed and acceleration
-limits on every piece (:mod:`.spline`).
+limits on every piece (:mod:`.spline`). The elbow's bounds are proved between the samples by
+:func:`elbow_between` (the chord of ρ_w, its bow, and each bound evaluated on the same grid), and the
+outer rows or the hole's keep more margin where it dips.
+
+**The wrist band** (|sin q5| >= sin(wrist)) is a condition on joint 1's angle alone: cos q5 = z6 · z1 =
+h sin(q1 - ψ), so q1 - ψ must stay within β = asin(cos(wrist) / h) of 0 or π (:class:`WristBand`). The
+carriage positions of one q1 = θ are a half-line tangent to the d4 circle round W (ρ_w · z1(θ) = d4,
+s ρ_w · x1(θ) >= 0), and within the half-plane s ρ_w · x1(θ) >= 0 its line separates the angles below θ
+from those above. So per sample, for each edge of the allowed arc that holds the iterate's q1 (less a
+margin: the edges' move to the neighbouring samples and :data:`WRIST_PAD`) and is within
+:data:`WRIST_ZONE` of it, the rows are that edge's line on the iterate's side and the half-plane where it
+separates: every point of them keeps q1 on the allowed side of the edge, and the iterate is one of them.
+These rows come with the elbow's bounds, in the second pass, and only where the program sets
+``singularity.wrist``. An iterate whose law still enters the band at a sample (an edge beyond the zone)
+ends the pass; between samples the band is checked on a grid four times finer (:func:`wrist_between`), and
+the margin grows where the law enters it. A wrist band through which the first pass's law went is thus
+steered; the check at the samples (``wrist``) has the last word.
 
 **Findings**, per segment: ``start-inside``/``end-inside`` (a taught base leaves the flange
 within r_C + margin), ``rail`` (at some instant the disk covers every corner of the box),
 ``crossing`` (no path inside the box joins the taught ends: the disk cuts the box in two
-with the ends on opposite sides), ``reach`` (the wrist centre's disk blocks the way, or the
-law leaves the arm's outer reach, checked with the closed-form IK of the taught branch at
-every constraint sample), ``winding`` (the box does not allow the taught class: the turns
-it allows), ``cart-limits`` (the axis and a value of its limit that passes), ``wrist`` and
-``elbow`` (the law enters a band, checked like the reach).
+with the ends on opposite sides), ``reach`` (the wrist centre's disk blocks the way, or no carriage
+position in the box keeps the elbow in reach at some instant, or the law leaves the arm's reach where the
+bound did not steer it: the closed-form IK of the taught branch at every constraint sample), ``winding``
+(the box does not allow the taught class: the turns it allows), ``cart-limits`` (the axis and a value of
+its limit that passes), ``elbow`` (no carriage position keeps q3 out of its band at some instant, or the
+law enters it where not steered) and ``wrist`` (the law enters its band: checked like the reach).
 """
 
 from __future__ import annotations
@@ -77,9 +135,10 @@ import numpy as np
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
 from ..robot.model import base_targets
+from ..robot.ur import wrap_angle
 from ..threshold import boundary
 from . import corridor as one_axis
-from .arm import arm_geometry, branch_of
+from .arm import arm_geometry, branch_of, elbow_thresholds, span_bounds
 from .branches import taught_turn
 from .components import TURN_RESIDUAL_TOLERANCE
 from .corridor import FEASIBILITY_TOLERANCE, KNOT_SPACING, REST_TIMINGS, SOLVER_TOLERANCE, planning_radius
@@ -140,6 +199,13 @@ class Geometry:
         turn: Joint 1's turn [rad] the taught joints ask for.
         n: The class planned (whole turns round the flange beyond the direct way).
         initial: The first iterate [m] (M, 2) at the samples.
+        outer: Radius [m] the rows keep the wrist centre within (the elbow's reach and its band on the
+            stretched side, :func:`.arm.span_bounds`) (M,), or None (not steered: other arms, or a
+            sample where the bound finds no reach, left to the check).
+        outer_bound: The bound itself [m] at the samples (M,), or None.
+        inner_bound: The elbow's folded side's bound [m] the wrist centre keeps beyond (M,; 0 where none), held
+            in ``wrist_radius`` with the hole's margins, or None.
+        band: The wrist band (:class:`WristBand`) when it is steered, or None.
     """
 
     motion: SegmentMotion
@@ -155,6 +221,10 @@ class Geometry:
     turn: float
     n: int
     initial: np.ndarray
+    outer: np.ndarray | None = None
+    outer_bound: np.ndarray | None = None
+    inner_bound: np.ndarray | None = None
+    band: WristBand | None = None
 
 
 def _limits(problem) -> tuple[tuple[float | None, float | None], tuple[float | None, float | None]]:
@@ -183,6 +253,145 @@ def _admit_ends(distance_start: np.ndarray, distance_end: np.ndarray, radius: np
     return radius
 
 
+#: Angle [rad] the wrist band's edges are kept from, beyond the edges' own move to the neighbouring samples.
+WRIST_PAD = 2e-3
+#: An edge of the band gets its rows at a sample where the iterate's joint 1 is closer to it than this [rad]
+#: (and the iterate lies where the edge's line separates the angles on either side).
+WRIST_ZONE = 0.5 * math.pi - 0.1
+
+
+@dataclass(frozen=True)
+class WristBand:
+    """The wrist band of the taught branch at the constraint samples, as joint 1's angles (DH base frame).
+
+    cos q5 = z6 · z1 = h sin(q1 - ψ) (h = |z6_xy|, ψ its angle), so |sin q5| >= sin(wrist) is q1 - ψ within β =
+    asin(cos(wrist) / h) of 0 or of π (no band where h <= cos(wrist)). The carriage positions c of one q1 = θ
+    are the half-line ρ · z1(θ) = d4, s ρ · x1(θ) >= 0 (ρ = W_xy - c in the DH base, s the shoulder sign):
+    within the half-plane s ρ · x1(θ) >= 0 that line separates the q1 below θ from those above (the sign of
+    s (ρ · z1(θ) - d4) is that of θ - q1).
+
+    Attributes:
+        wrist: W_xy with the carriage at (0, 0) [m] (M, 2), DH base.
+        rail: The world's x and y axes in the DH base's xy (2, 2): ρ = wrist - cart @ rail.
+        psi, beta: ψ and β [rad] (M,); beta NaN where there is no band.
+        margin: Angle [rad] the rows keep from the edges (M,).
+        shoulder: s per sample (M,).
+        d4: The shoulder offset [m].
+        cos_band: cos(wrist).
+    """
+
+    wrist: np.ndarray
+    rail: np.ndarray
+    psi: np.ndarray
+    beta: np.ndarray
+    margin: np.ndarray
+    shoulder: np.ndarray
+    d4: float
+    cos_band: float
+
+    @staticmethod
+    def of(robot, flange: np.ndarray, branch: int, band: float, extra: float) -> WristBand | None:
+        """The band at world flange poses (M, 4, 4) with the carriage at (0, 0), or None (no band asked)."""
+        if band <= 0.0:
+            return None
+        kin = robot.analytic
+        geom = arm_geometry(robot, flange, branch)
+        rot = (robot.mount.homogeneous @ kin.base)[:3, :3]
+        rail = np.array([rot[0, :2], rot[1, :2]])  # world x and y in the DH base
+        z6 = geom.tool_axis
+        h = np.hypot(z6[:, 0], z6[:, 1])
+        psi = np.arctan2(z6[:, 1], z6[:, 0])
+        cos_band = math.cos(band)
+        with np.errstate(invalid="ignore"):
+            beta = np.where(h > cos_band, np.arcsin(np.minimum(cos_band / h, 1.0)), np.nan)
+        move = np.abs(wrap_angle(np.diff(psi))) + np.abs(np.nan_to_num(np.diff(beta)))
+        near = np.maximum(np.r_[move[:1], move], np.r_[move, move[-1:]]) if len(move) else np.zeros(len(psi))
+        return WristBand(geom.wrist_centre[:, :2].copy(), rail, psi, beta, near + WRIST_PAD + extra,
+                         np.full(len(psi), geom.shoulder_sign), kin.d4, cos_band)
+
+    def join(self, other: WristBand) -> WristBand:
+        return WristBand(np.concatenate([self.wrist, other.wrist]), self.rail, np.r_[self.psi, other.psi],
+                         np.r_[self.beta, other.beta], np.r_[self.margin, other.margin],
+                         np.r_[self.shoulder, other.shoulder], self.d4, self.cos_band)
+
+    def rho(self, cart: np.ndarray) -> np.ndarray:
+        return self.wrist - cart @ self.rail
+
+    def joint1(self, cart: np.ndarray) -> np.ndarray:
+        """q1 [rad] of the branch at carriage positions ``cart`` (M, 2) (NaN inside the reach hole)."""
+        rho = self.rho(cart)
+        r2 = np.sum(rho * rho, axis=1)
+        with np.errstate(invalid="ignore"):
+            vx = self.shoulder * np.sqrt(r2 - self.d4**2)
+        return np.arctan2(vx * rho[:, 1] + self.d4 * rho[:, 0], vx * rho[:, 0] - self.d4 * rho[:, 1])
+
+    def inside(self, cart: np.ndarray) -> np.ndarray:
+        """Samples where carriage positions ``cart`` (M, 2) put q5 inside the band (|cos q5| > cos(wrist))."""
+        h = self.cos_band / np.sin(np.where(np.isnan(self.beta), 0.5 * math.pi, self.beta))  # |z6_xy|
+        with np.errstate(invalid="ignore"):
+            return ~np.isnan(self.beta) & (np.abs(h * np.sin(self.joint1(cart) - self.psi)) > self.cos_band)
+
+    def rows(self, knots: np.ndarray, times: np.ndarray, cart: np.ndarray) -> list[Rows]:
+        """At the iterate ``cart`` (M, 2), per sample and per edge of the allowed arc that holds its q1 (less the
+        margin) near enough: the edge's line on the iterate's side and the half-plane where it separates."""
+        q1 = self.joint1(cart)
+        rho = self.rho(cart)
+        delta = wrap_angle(q1 - self.psi)
+        with np.errstate(invalid="ignore"):
+            centre = np.where(np.abs(delta) <= self.beta, self.psi,
+                              np.where(np.abs(wrap_angle(delta - math.pi)) <= self.beta, self.psi + math.pi, np.nan))
+        half = self.beta - self.margin
+        a_rows, b_rows, idx = [], [], []
+        for edge, allowed in ((centre + half, 1.0), (centre - half, -1.0)):  # the upper edge: q1 below it
+            with np.errstate(invalid="ignore"):
+                x1 = np.column_stack([np.cos(edge), np.sin(edge)])
+                z1 = np.column_stack([np.sin(edge), -np.cos(edge)])
+                side = self.shoulder * (np.sum(rho * z1, axis=1) - self.d4) * allowed  # >= 0 where allowed
+                ahead = self.shoulder * np.sum(rho * x1, axis=1)
+                use = (half > 0.0) & (np.abs(wrap_angle(edge - q1)) < WRIST_ZONE) & (side >= 0.0) & (ahead >= 0.0)
+            k = np.flatnonzero(use)
+            # allowed · s · (ρ · z1 - d4) >= 0 and s ρ · x1 >= 0, with ρ = wrist - cart @ rail
+            for normal, offset in ((allowed * self.shoulder[k, None] * z1[k], allowed * self.shoulder[k] * self.d4),
+                                   (self.shoulder[k, None] * x1[k], np.zeros(len(k)))):
+                a_rows.append(normal)
+                b_rows.append(offset)
+                idx.append(k)
+        if not idx or not sum(len(k) for k in idx):
+            return []
+        normal, offset, k = np.concatenate(a_rows), np.concatenate(b_rows), np.concatenate(idx)
+        # n · (W - R c) >= b  <=>  (R n) · c <= n · W - b
+        along = normal @ self.rail.T
+        hi = np.sum(normal * self.wrist[k], axis=1) - offset
+        return [planar_value_rows(knots, times[k], along[:, 0], along[:, 1], np.full(len(k), -np.inf), hi)]
+
+
+def _admit_ends_outer(distance_start: np.ndarray, distance_end: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    """Outer radii with the leading (trailing) samples where the taught start (end) lies beyond ``radius``
+    raised to its distance: the bound is sufficient, not necessary, and a taught end is reached (the check on
+    the law's samples, :func:`_arm_check`, has the last word)."""
+    radius = radius.copy()
+    for d, order in ((distance_start, slice(None)), (distance_end, slice(None, None, -1))):
+        r, dd = radius[order], d[order]
+        run = np.cumprod(dd > r).astype(bool)
+        r[run] = dd[run] * (1.0 + 1e-12)
+        radius[order] = r
+    return radius
+
+
+def elbow_limits(problem, kin) -> tuple[float, float]:
+    """(stretch, fold) [m²]: the range of the elbow's D² the law keeps (:func:`.arm.elbow_thresholds`): within
+    the arm's reach, less :data:`.obstacles.REACH_MARGIN` on either side, and out of the elbow band when the
+    program asks for one."""
+    reach_hi, reach_lo = elbow_thresholds(kin, 0.0)
+    stretch = (math.sqrt(reach_hi) - REACH_MARGIN) ** 2
+    fold = (math.sqrt(reach_lo) + REACH_MARGIN) ** 2
+    band = float(getattr(problem, "elbow", 0.0) or 0.0)
+    if band > 0.0:
+        band_hi, band_lo = elbow_thresholds(kin, band)
+        stretch, fold = min(stretch, band_hi), max(fold, band_lo)
+    return stretch, fold
+
+
 def _segment_finding(motion: SegmentMotion, reason: Reason, text: str, t: float | None = None,
                      turns: tuple[int, ...] = ()) -> Finding:
     return Finding(motion.index, reason, f"{reason}: {text}", t, turns)
@@ -197,6 +406,44 @@ def shoulder_angles(robot, positions: np.ndarray, rotations: np.ndarray, cart: n
     flange = np.zeros((len(shifted), 4, 4))
     flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, shifted, 1.0
     return arm_geometry(robot, flange, branch).shoulder_angle(np.zeros(len(shifted)))
+
+
+def _beyond_reach(problem, motion: SegmentMotion, times: np.ndarray, wrist: np.ndarray, bound: np.ndarray,
+                  branch: int) -> np.ndarray | Finding:
+    """Where no carriage position in the travel puts the wrist centre within the outer ``bound`` [m] (M,): the
+    finding ``reach`` (or ``elbow`` when only the band is left) when the closed-form IK of the taught branch at
+    the travel's point nearest the wrist centre confirms it at the first such sample; else the samples where
+    the bound (sufficient, not necessary) is to be left to the check (True)."""
+    robot = problem.robot
+    kin = robot.analytic
+    (x_lo, x_hi), (y_lo, y_hi) = problem.travel
+    nearest = np.clip(wrist, [x_lo, y_lo], [x_hi, y_hi])
+    far = np.linalg.norm(wrist - nearest, axis=1) > bound
+    if not far.any():
+        return far
+    k = np.flatnonzero(far)
+    positions, rotations = motion.pose_at(times[k])
+    positions[:, :2] -= nearest[k]
+    sols = kin.solve(base_targets(robot, positions, rotations, np.zeros(len(k))))[:, branch]
+    band = float(getattr(problem, "elbow", 0.0) or 0.0)
+    unreachable = ~np.all(np.isfinite(sols), axis=1)
+    with np.errstate(invalid="ignore"):
+        banded = np.abs(np.sin(sols[:, 2])) < math.sin(band) if band > 0 else np.zeros(len(k), bool)
+    bad = np.flatnonzero(unreachable | banded)
+    if bad.size:
+        i = int(bad[0])
+        t, c, d = float(times[k[i]]), nearest[k[i]], float(np.linalg.norm(wrist[k[i]] - nearest[k[i]]))
+        excess = 1e3 * (d - float(bound[k[i]]))
+        travel = f"[{x_lo:g}, {x_hi:g}] x [{y_lo:g}, {y_hi:g}] m"
+        if unreachable[i]:
+            return _segment_finding(motion, Reason.REACH, f"at t = {t:.3f} s the flange is out of the arm's reach from "
+                                    f"every carriage position in the travel {travel}: the nearest to the wrist centre, "
+                                    f"{_xy(c)} m, puts it {d:.4f} m from joint 1's axis", t)
+        return _segment_finding(motion, Reason.ELBOW, f"at t = {t:.3f} s every carriage position in the travel "
+                                f"{travel} puts q3 inside the elbow band: the nearest to the wrist centre, {_xy(c)} m, "
+                                f"puts it {d:.4f} m from joint 1's axis, {excess:.1f} mm beyond the "
+                                f"distance within which the elbow keeps |sin q3| >= sin({band:g} rad)", t)
+    return far
 
 
 def _class_turns(robot, motion: SegmentMotion, start: np.ndarray, end: np.ndarray, theta_start: float,
@@ -233,8 +480,10 @@ def _class_turns(robot, motion: SegmentMotion, start: np.ndarray, end: np.ndarra
     return np.array(out)
 
 
-def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | Finding:
-    """Segment ``j``'s geometry, class and first iterate, or the finding that says why it has none."""
+def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: float = 0.0,
+              elbow: bool = False, extra_band: float = 0.0) -> Geometry | Finding:
+    """Segment ``j``'s geometry, class and first iterate, or the finding that says why it has none; ``elbow``:
+    with the elbow's bounds (UR arms)."""
     motion, robot = problem.motions[j], problem.robot
     times = problem.grids[j]
     (x_lo, x_hi), (y_lo, y_hi) = problem.travel
@@ -289,6 +538,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | F
     wrist = wrist_radius = None
     reach = 0.0
     offset = offset_radius = None
+    outer = outer_bound = inner_bound = wrist_band = None
     if robot.analytic is not None:
         kin = robot.analytic
         wrist = _wrist_centres(robot, positions, rotations)[:, :2] - np.asarray(robot.axis_xy, float)
@@ -298,6 +548,30 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | F
         wrist_radius = np.full(len(times), planning_radius(w_step, kin.d4 + margin, speed, dt))
         wrist_radius = _admit_ends(np.linalg.norm(wrist - start, axis=1), np.linalg.norm(wrist - end, axis=1),
                                    wrist_radius, kin.d4)
+    if robot.analytic is not None and elbow:
+        assert wrist is not None and wrist_radius is not None
+        kin = robot.analytic
+        branch = int(branch_of(kin, motion.q_start[2:]))
+        flange = np.zeros((len(times), 4, 4))
+        flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
+        span = span_bounds(arm_geometry(robot, flange, branch), *elbow_limits(problem, kin))
+        wrist_band = WristBand.of(robot, flange, branch, float(getattr(problem, "wrist", 0.0) or 0.0), extra_band)
+        d_w_start, d_w_end = np.linalg.norm(wrist - start, axis=1), np.linalg.norm(wrist - end, axis=1)
+        if np.any(span.inner > 0.0):  # the elbow's folded side: a larger hole, as the hole is
+            inner_bound = span.inner
+            fold = np.array([planning_radius(w_step, r + margin, speed, dt) if r > 0.0 else 0.0 for r in span.inner])
+            wrist_radius = _admit_ends(d_w_start, d_w_end, np.maximum(wrist_radius, fold), kin.d4)
+        if np.any(np.isfinite(span.outer)):  # where the bound finds no reach, the check has the last word
+            outer_bound = np.where(np.isfinite(span.outer), span.outer, np.inf)
+            chord = w_step + speed * dt
+            dilated = np.minimum(outer_bound, np.minimum(np.r_[outer_bound[:1], outer_bound[:-1]],
+                                                         np.r_[outer_bound[1:], outer_bound[-1:]]))
+            outer = _admit_ends_outer(d_w_start, d_w_end, dilated - 1e-6 - 1e-3 * chord - extra_outer)
+            beyond = _beyond_reach(problem, motion, times, wrist, outer_bound, branch)
+            if isinstance(beyond, Finding):
+                return beyond
+            outer_bound, outer = np.where(beyond, np.inf, outer_bound), np.where(beyond, np.inf, outer)
+    if wrist is not None:
         offset, offset_radius = centre - wrist, wrist_radius
     # -- the classes -------------------------------------------------------------------------
     box_lo, box_hi = centre - box_c_hi, centre - box_c_lo
@@ -368,11 +642,20 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float) -> Geometry | F
         exit_ = exit_radius(u[:, None, :], radius, offset, offset_radius)[:, 0]
     linear = start + np.outer(s, end - start)
     low = np.maximum(entry, exit_ * (1.0 + 1e-9) + 1e-9)
+    if outer is not None:  # the wrist centre within the outer radius: an interval of r on the ray (ρ_w = ρ - offset)
+        assert offset is not None
+        proj = np.einsum("ij,ij->i", u, offset)
+        disc = proj**2 - np.sum(offset**2, axis=1) + (outer * (1.0 - 1e-9)) ** 2
+        root = np.sqrt(np.maximum(disc, 0.0))
+        fits = (disc > 0.0) & (proj + root > low) & (proj - root < leave)
+        low = np.where(fits, np.maximum(low, proj - root), low)
+        leave = np.where(fits, np.minimum(leave, proj + root), leave)
     r = np.clip(np.linalg.norm(centre - linear, axis=1), low, np.maximum(leave, low))
     r = np.where(low > leave, 0.5 * (entry + leave), r)
     initial = centre - r[:, None] * u
     initial[0], initial[-1] = start, end
-    return Geometry(motion, times, centre, radius, wrist, wrist_radius, start, end, keep, reach, want, n, initial)
+    return Geometry(motion, times, centre, radius, wrist, wrist_radius, start, end, keep, reach, want, n, initial,
+                    outer, outer_bound, inner_bound, wrist_band)
 
 
 def _no_class(problem, motion: SegmentMotion, times: np.ndarray, stuck: int, box_lo: np.ndarray,
@@ -466,6 +749,9 @@ class _Run:
     z_fixed: np.ndarray
     box_rows: tuple[Rows, ...]
     initial: np.ndarray
+    outer: np.ndarray | None = None
+    near_outer: np.ndarray | None = None
+    band: WristBand | None = None
 
 
 def _box_distance(centre: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -508,8 +794,24 @@ def _prepare_run(problem, run: list[int], geometry: dict[int, Geometry], rest: l
     kappa = (len(knots) - 1) / travel**2 / max(float(knots[-1] - knots[0]), 1e-9)
     hessian = kappa * interleave_band(objective_band(knots, one_axis.SMOOTHING_TIME))
     initial = np.concatenate([g.initial for g in geos])
+    outer = near_outer = None
+    if wrist is not None and any(g.outer is not None for g in geos):
+        outer = np.concatenate([g.outer if g.outer is not None else np.full(len(g.times), np.inf) for g in geos])
+        corners = np.array([[x, y] for x in (x_lo, x_hi) for y in (y_lo, y_hi)])
+        farthest = np.max(np.linalg.norm(wrist[:, None, :] - corners[None], axis=2), axis=1)
+        near_outer = farthest > outer  # the disk does not hold the whole box: a row may bind
+    bands = [g.band for g in geos]
+    band = None
+    if any(b is not None for b in bands):
+        first = next(b for b in bands if b is not None)
+        for g, b in zip(geos, bands):
+            m = len(g.times)
+            b = b if b is not None else dataclasses.replace(  # a segment without the band: no rows
+                first, wrist=np.zeros((m, 2)), psi=np.zeros(m), beta=np.full(m, np.nan), margin=np.zeros(m),
+                shoulder=np.ones(m))
+            band = b if band is None else band.join(b)
     return _Run(knots, times, centre, radius, wrist, wrist_radius, near, near_wrist, hessian,
-                np.array(sorted(set(fixed))), z_fixed, tuple(rows), initial)
+                np.array(sorted(set(fixed))), z_fixed, tuple(rows), initial, outer, near_outer, band)
 
 
 def _limit_rows(data: _Run, velocity, acceleration) -> list[Rows]:
@@ -535,6 +837,52 @@ def _disk_rows(data: _Run, cart: np.ndarray) -> list[Rows]:
         bound = np.einsum("ij,ij->i", u, centre[near]) - radius[near]
         rows.append(planar_value_rows(data.knots, data.times[near], u[:, 0], u[:, 1], np.full(len(u), -np.inf), bound))
     return rows
+
+
+#: The polygon that stands for the outer disk at a sample: its vertices on the circle at these angles [rad]
+#: from the iterate's direction (finer near it, so that a law on the circle can slide along it), closed by the
+#: cone of the two outermost.
+FAN = np.radians([-60.0, -20.0, -5.0, -1.0, 0.0, 1.0, 5.0, 20.0, 60.0])
+#: Samples within this distance [m] of the outer circle (or beyond it) at the iterate get its rows from the
+#: start; the others when a program's law leaves the disk there (and is then solved again).
+OUTER_BAND = 0.05
+#: Most programs solved again per iterate for outer rows the law showed were needed.
+OUTER_ROUNDS = 6
+
+
+def _outer_rows(data: _Run, cart: np.ndarray, active: np.ndarray) -> list[Rows]:
+    """Per active sample, the polygon inside the disk |W_xy - c| <= outer that holds the iterate ``cart`` (M, 2):
+    vertices on the circle at :data:`FAN` from the iterate's direction θ0 and the origin of ρ_w = W_xy - c;
+    a chord from φ_i to φ_(i+1) is n·ρ_w <= R cos((φ_(i+1) - φ_i) / 2), n at the chord's middle angle, the
+    cone's edges m·ρ_w <= 0. Every vertex lies in the disk, so the polygon does (convexity); the iterate lies
+    on the segment from the origin to the vertex at θ0."""
+    if data.outer is None or data.wrist is None or not active.any():
+        return []
+    k = np.flatnonzero(active)
+    rho = data.wrist[k] - cart[k]
+    theta0 = np.arctan2(rho[:, 1], rho[:, 0])
+    radius = data.outer[k]
+    normals, bounds = [], []
+    for a, b in zip(FAN[:-1], FAN[1:]):
+        normals.append(theta0 + 0.5 * (a + b))
+        bounds.append(radius * math.cos(0.5 * (b - a)))
+    for edge, turn in ((FAN[-1], 0.5 * math.pi), (FAN[0], -0.5 * math.pi)):
+        normals.append(theta0 + edge + turn)
+        bounds.append(np.zeros(len(k)))
+    angle = np.concatenate(normals)
+    bound = np.concatenate(bounds)
+    n = np.column_stack([np.cos(angle), np.sin(angle)])
+    wrist = np.tile(data.wrist[k], (len(normals), 1))
+    t = np.tile(data.times[k], len(normals))
+    lo = np.einsum("ij,ij->i", n, wrist) - bound  # n·(W - c) <= bound  <=>  n·c >= n·W - bound
+    return [planar_value_rows(data.knots, t, n[:, 0], n[:, 1], lo, np.full(len(lo), np.inf))]
+
+
+def _outside(data: _Run, cart: np.ndarray, band: float = 0.0) -> np.ndarray:
+    """Samples where the wrist centre is beyond the outer radius less ``band`` [m] (False where not steered)."""
+    if data.outer is None or data.wrist is None or data.near_outer is None:
+        return np.zeros(len(cart), bool)
+    return data.near_outer & (np.linalg.norm(data.wrist - cart, axis=1) > data.outer - band)
 
 
 def _start_point(data: _Run, cart: np.ndarray) -> np.ndarray:
@@ -573,22 +921,43 @@ def _solve_run(data: _Run, velocity, acceleration, max_programs: int = CCP_ITERA
     cart = data.initial
     z = _start_point(data, cart)
     spline, iterations, converged = None, 0, False
-    for program in range(1, max_programs + 1):
-        qp = BandedQP(data.hessian, _merged(static + _disk_rows(data, cart)), data.fixed, data.z_fixed)
-        result = solve_qp(qp, z, tol=SOLVER_TOLERANCE, max_iterations=max_iterations)
-        iterations += result.iterations
-        if not (np.all(np.isfinite(result.x)) and result.max_violation <= FEASIBILITY_TOLERANCE):
-            return _Solved(spline, iterations, program, False)
-        z = result.x
-        z[data.fixed] = data.z_fixed[data.fixed]
-        spline = PlanarSpline.from_unknowns(data.knots, z)
-        new = spline.at(data.times)[0]
+    active = _outside(data, cart, OUTER_BAND)
+    programs = 0
+    for _program in range(max_programs):
+        disks = _disk_rows(data, cart)
+        if data.band is not None:
+            disks += data.band.rows(data.knots, data.times, cart)
+        for _round in range(OUTER_ROUNDS):
+            qp = BandedQP(data.hessian, _merged(static + disks + _outer_rows(data, cart, active)), data.fixed,
+                          data.z_fixed)
+            result = solve_qp(qp, z, tol=SOLVER_TOLERANCE, max_iterations=max_iterations)
+            iterations += result.iterations
+            programs += 1
+            if not (np.all(np.isfinite(result.x)) and result.max_violation <= FEASIBILITY_TOLERANCE):
+                return _Solved(spline, iterations, programs, False)
+            trial = result.x
+            trial[data.fixed] = data.z_fixed[data.fixed]
+            candidate = PlanarSpline.from_unknowns(data.knots, trial)
+            new = candidate.at(data.times)[0]
+            if data.band is not None and np.any(data.band.inside(new)):  # out of the rows' reach: no iterate
+                return _Solved(spline, iterations, programs, False)
+            missed = _outside(data, new) & ~active
+            if not missed.any():
+                break
+            grown = missed.copy()  # the samples it left the disk at and their neighbours get rows
+            grown[1:] |= missed[:-1]
+            grown[:-1] |= missed[1:]
+            active |= grown
+        else:  # the law keeps leaving the disk somewhere: no admissible iterate
+            return _Solved(spline, iterations, programs, False)
+        z, spline = trial, candidate
         moved = float(np.max(np.abs(new - cart)))
         cart = new
         if moved <= CCP_TOLERANCE:
             converged = True
             break
-    return _Solved(spline, iterations, program, converged)
+        active |= _outside(data, cart, OUTER_BAND)
+    return _Solved(spline, iterations, programs, converged)
 
 
 # -- proofs on the result ----------------------------------------------------------------------
@@ -627,6 +996,80 @@ def clearance_between(times: np.ndarray, point_at, cart_at, cart_acceleration: f
     accel = 1.5 * second + cart_acceleration + 1e-6
     bound = chord - h**2 / 8.0 * accel
     return bound.reshape(n, sub).min(axis=1)
+
+
+def elbow_between(problem, geo: Geometry, cart_at, cart_acceleration: float,
+                  substeps: int = BETWEEN_SUBSTEPS) -> tuple[np.ndarray, np.ndarray]:
+    """Per constraint interval of segment ``geo``, lower bounds [m] on how far within the outer bound and beyond
+    the inner one (:func:`.arm.span_bounds`) the wrist centre stays between the samples (negative: it may cross
+    it); +inf where a bound is not steered (none, or next to a sample where a taught end's distance stands for
+    it: :func:`_admit_ends_outer`, :func:`_admit_ends`).
+
+    The grid is :func:`clearance_between`'s. Along a sub-interval ρ_w = W_xy - c stays within h²/8 · max|ρ̈_w|
+    of its chord, whose largest distance from the axis is at one of its ends (the norm is convex) and whose
+    least is the chord's exact distance; each bound is evaluated at the sub-interval's ends and middle, and
+    moved by 1.5 times its second difference there.
+    """
+    robot, motion = problem.robot, geo.motion
+    times = geo.times
+    n = len(times) - 1
+    if n < 1 or (geo.outer is None and geo.inner_bound is None):
+        return np.full(max(n, 0), np.inf), np.full(max(n, 0), np.inf)
+    sub = max(1, substeps)
+    frac = np.arange(2 * sub * n + 1) / (2 * sub)
+    t = np.interp(frac, np.arange(n + 1), times)
+    positions, rotations = motion.pose_at(t)
+    point = _wrist_centres(robot, positions, rotations)[:, :2] - np.asarray(robot.axis_xy, float)
+    rho = point - cart_at(t)
+    distance = np.linalg.norm(rho, axis=1)
+    h = np.repeat(np.diff(times) / sub, sub)
+    half = 0.5 * h
+    second = np.linalg.norm(point[0:-2:2] - 2.0 * point[1:-1:2] + point[2::2], axis=1) / half**2
+    bow = h**2 / 8.0 * (1.5 * second + cart_acceleration + 1e-6)
+    a, b = rho[0:-1:2], rho[2::2]
+    d = b - a
+    lam = np.clip(-np.sum(a * d, axis=1) / np.maximum(np.sum(d * d, axis=1), 1e-300), 0.0, 1.0)
+    nearest = np.linalg.norm(a + lam[:, None] * d, axis=1) - bow
+    farthest = np.maximum(distance[0:-1:2], distance[2::2]) + bow
+    flange = np.zeros((len(t), 4, 4))
+    flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
+    branch = int(branch_of(robot.analytic, motion.q_start[2:]))
+    bounds = span_bounds(arm_geometry(robot, flange, branch), *elbow_limits(problem, robot.analytic))
+
+    def moved(values: np.ndarray, sign: float) -> np.ndarray:
+        p, m, q = values[0:-1:2], values[1:-1:2], values[2::2]
+        edge = np.maximum(np.maximum(p, m), q) if sign > 0 else np.minimum(np.minimum(p, m), q)
+        return edge + sign * 1.5 * np.abs(p - 2.0 * m + q)
+
+    def per_interval(margin: np.ndarray, skip: np.ndarray) -> np.ndarray:
+        per = margin.reshape(n, sub).min(axis=1)
+        per[skip[:-1] | skip[1:]] = np.inf
+        return np.where(np.isnan(per), np.inf, per)  # no bound there: left to the check at the samples
+
+    within = beyond = np.full(n, np.inf)
+    if geo.outer is not None and geo.outer_bound is not None:
+        within = per_interval(moved(bounds.outer, -1.0) - farthest, geo.outer > geo.outer_bound)
+    if geo.inner_bound is not None and geo.wrist_radius is not None:
+        skip = (geo.inner_bound <= 0.0) | (geo.wrist_radius < geo.inner_bound)
+        beyond = per_interval(nearest - moved(bounds.inner, 1.0), skip)
+    return within, beyond
+
+
+def wrist_between(problem, geo: Geometry, cart_at, substeps: int = 2 * BETWEEN_SUBSTEPS) -> bool:
+    """Whether the law enters the wrist band between the constraint samples of segment ``geo``, on a grid
+    ``substeps`` times finer (exact there; the band's edges move smoothly with the flange's orientation)."""
+    assert geo.band is not None
+    robot, motion = problem.robot, geo.motion
+    times = geo.times
+    n = len(times) - 1
+    if n < 1:
+        return False
+    t = np.interp(np.arange(substeps * n + 1) / substeps, np.arange(n + 1), times)
+    positions, rotations = motion.pose_at(t)
+    flange = np.zeros((len(t), 4, 4))
+    flange[:, :3, :3], flange[:, :3, 3], flange[:, 3, 3] = rotations, positions, 1.0
+    band = WristBand.of(robot, flange, int(branch_of(robot.analytic, motion.q_start[2:])), problem.wrist, 0.0)
+    return band is not None and bool(np.any(band.inside(cart_at(t))))
 
 
 def _spline_acceleration_bound(spline: PlanarSpline) -> float:
@@ -691,11 +1134,39 @@ def _arm_check(problem, geo: Geometry, cart: np.ndarray) -> Finding | None:
 # -- the law ---------------------------------------------------------------------------------
 
 
+#: The reasons of the arm's own conditions, on which a law planned without the elbow's bounds and the wrist
+#: band's rows is planned again with them.
+ARM_REASONS = (Reason.REACH, Reason.ELBOW, Reason.WRIST)
+
+
 def solve(problem: CartProblem) -> CartLaw:
-    """The corridor law with two cart axes (see the module docstring)."""
+    """The corridor law with two cart axes (see the module docstring).
+
+    The law is first planned without the elbow's bounds (they are sufficient conditions, short of the truth
+    for tilted tools) and the wrist band's rows, as the one-axis corridor first plans with the reach hole
+    alone; segments whose law the check then finds out of the arm's reach or in a band are planned again
+    with them. A segment that this second law cannot plan for another reason keeps the first finding.
+    """
     started = time.perf_counter()
     count = len(problem.motions)
-    extra, extra_wrist = [0.0] * count, [0.0] * count
+    out, iterations, programs, converged = _plan(problem, [False] * count)
+    steer = [isinstance(s, Finding) and s.reason in ARM_REASONS for s in out]
+    if problem.robot.analytic is not None and any(steer):
+        first = out
+        out, more, more_programs, converged = _plan(problem, steer)
+        iterations, programs = iterations + more, programs + more_programs
+        out = [a if steer[j] and isinstance(b, Finding) and b.reason not in ARM_REASONS else b
+               for j, (a, b) in enumerate(zip(first, out))]
+    segments = tuple(s if s is not None else _generic_limits(problem, j) for j, s in enumerate(out))
+    note = f"{programs} convex program(s)"
+    return CartLaw("corridor", segments, time.perf_counter() - started, iterations, converged, note)
+
+
+def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Finding | None], int, int, bool]:
+    """Per segment its law or finding, the interior-point iterations and convex programs, and whether every run
+    converged; ``elbow``: per segment, with the elbow's bounds."""
+    count = len(problem.motions)
+    extra, extra_wrist, extra_outer, extra_band = [0.0] * count, [0.0] * count, [0.0] * count, [0.0] * count
     rest = _rests(problem)
     velocity, acceleration = _limits(problem)
     iterations, programs, converged_all = 0, 0, True
@@ -704,7 +1175,7 @@ def solve(problem: CartProblem) -> CartLaw:
         geometry: dict[int, Geometry] = {}
         out = [None] * count
         for j in range(count):
-            g = _geometry(problem, j, extra[j], extra_wrist[j])
+            g = _geometry(problem, j, extra[j], extra_wrist[j], extra_outer[j], elbow[j], extra_band[j])
             if isinstance(g, Finding):
                 out[j] = g
             else:
@@ -761,6 +1232,16 @@ def solve(problem: CartProblem) -> CartLaw:
                     if float(between_w.min(initial=np.inf)) <= geo.reach:
                         extra_wrist[j] += geo.reach - float(between_w.min()) + 1e-6
                         dipped = True
+                within, beyond = (float(v.min(initial=np.inf)) for v in elbow_between(problem, geo, cart_at, amax))
+                if within <= 0.0:
+                    extra_outer[j] += 1e-6 - within
+                    dipped = True
+                if beyond <= 0.0:
+                    extra_wrist[j] += 1e-6 - beyond
+                    dipped = True
+                if geo.band is not None and wrist_between(problem, geo, cart_at):
+                    extra_band[j] += WRIST_PAD
+                    dipped = True
                 turn = joint1_turn(problem.robot, m, geo.times, cart)
                 if abs(turn - geo.turn) > TURN_RESIDUAL_TOLERANCE:
                     out[j] = _segment_finding(m, Reason.WINDING, f"the base path turns joint 1 by {turn:.3f} rad, the "
@@ -776,9 +1257,7 @@ def solve(problem: CartProblem) -> CartLaw:
                                     note=f"class {geo.n:+d}, {solved.programs} convex program(s)")
         if not dipped:
             break
-    segments = tuple(s if s is not None else _generic_limits(problem, j) for j, s in enumerate(out))
-    note = f"{programs} convex program(s)"
-    return CartLaw("corridor", segments, time.perf_counter() - started, iterations, converged_all, note)
+    return out, iterations, programs, converged_all
 
 
 # -- when the limits admit no law ------------------------------------------------------------
