@@ -24,7 +24,7 @@ from .motion import SegmentMotion
 from .plan import Plan, plan_prepared, prepare
 from .program import load_program
 from .robot import Robot
-from .threshold import boundary
+from .threshold import boundary, quote
 from .verify import branch_geometry, cart_columns
 
 #: Smallest singular value of the arm Jacobian below which a warning is given.
@@ -147,7 +147,7 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
     motion = result.motion
     reg, rail = problem.regions[j], problem.rail
     cart_start, cart_end = float(motion.q_start[0]), float(motion.q_end[0])
-    shrink = f"or shrink singularity.radius below {r_max:.4f} m" if r_max > 0 else ""
+    shrink = f"or shrink singularity.radius below {quote(r_max, 4, up=False)} m" if r_max > 0 else ""
     a, b = motion.start_name, motion.end_name
     out = []
     if reason in (Reason.START_INSIDE, Reason.END_INSIDE):
@@ -171,9 +171,9 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
             span = blob.span
             options = []
             if blob.forced in (None, BELOW) and not reg.fits_rail(blob, BELOW, rail):
-                options.append(f"lower cart.limits[0] below {np.min(reg.lower[span]):.4f} m")
+                options.append(f"lower cart.limits[0] below {quote(float(np.min(reg.lower[span])), 4, up=False)} m")
             if blob.forced in (None, ABOVE) and not reg.fits_rail(blob, ABOVE, rail):
-                options.append(f"raise cart.limits[1] above {np.max(reg.upper[span]):.4f} m")
+                options.append(f"raise cart.limits[1] above {quote(float(np.max(reg.upper[span])), 4, up=True)} m")
             if len(options) == (1 if blob.forced is not None else 2):
                 out.append(" or ".join(options) + ", or re-teach the waypoints farther from joint 1's axis")
                 break
@@ -205,7 +205,8 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
         speed = result.measurement is not None and result.measurement.max_joint_speed_ratio > 1.0
         duration = _least_duration(plan, j) if speed else None
         if duration is not None:
-            out.append(f"lengthen the segment to '{b}' to at least duration: {duration:.4g} s (the joints then stay "
+            least = quote(duration, 4, up=True, significant=True)
+            out.append(f"lengthen the segment to '{b}' to at least duration: {least} s (the joints then stay "
                        "within their speed limits), or re-teach the waypoints farther from joint 1's axis")
         else:
             out.append(f"re-teach '{a}' or '{b}' so the joints stay away from their limits, or lengthen the duration")
@@ -260,7 +261,7 @@ def _planar_hints(plan: Plan, j: int, r_max: float) -> list[str]:
         return []
     (x_lo, x_hi), (y_lo, y_hi) = problem.travel
     travel = f"the travel [{x_lo:g}, {x_hi:g}] x [{y_lo:g}, {y_hi:g}] m"
-    shrink = f"or shrink singularity.radius below {r_max:.4f} m" if r_max > 0 else ""
+    shrink = f"or shrink singularity.radius below {quote(r_max, 4, up=False)} m" if r_max > 0 else ""
     out = []
     if reason in (Reason.START_INSIDE, Reason.END_INSIDE):
         k, name, q = (0, motion.start_name, motion.q_start) if reason == Reason.START_INSIDE else \
@@ -354,7 +355,8 @@ def _limit_hints(plan: Plan, j: int) -> list[str]:
             least = _least(plan, j, key, axis)
             which = "" if problem.axes == 1 else f" of {plan.robot.cart_names[axis]}"
             if least is not None:
-                out.append(f"raise cart.{name}{which} to at least {least:.4g} {unit} (from {value:g} {unit})")
+                shown = quote(least, 4, up=True, significant=True)
+                out.append(f"raise cart.{name}{which} to at least {shown} {unit} (from {value:g} {unit})")
     if not out:
         out.append("the cart's limits do not explain it: re-teach the waypoints so the cart need not move as far")
     return out
@@ -380,8 +382,8 @@ def _band_hints(plan: Plan, j: int, reason: Reason) -> list[str]:
             continue
         if problem.axes > 1:
             out.append(f"waypoint '{name}' is taught with |sin q{joint + 1}| = {value:.4f}, inside the {key} band: "
-                       f"re-teach it with |sin q{joint + 1}| >= {math.sin(band):.4f} (another carriage position or "
-                       "tool pose)")
+                       f"re-teach it with |sin q{joint + 1}| >= {quote(math.sin(band), 4, up=True)} (another carriage "
+                       "position or tool pose)")
             continue
         positions, rotations = motion.pose_at(np.array([t]))
         flange = np.eye(4)[None].repeat(1, axis=0)
@@ -395,7 +397,7 @@ def _band_hints(plan: Plan, j: int, reason: Reason) -> list[str]:
                       "on the rail clears it)"))
     largest = _largest_band(plan, j, key)
     if largest is not None:
-        out.append(f"or set singularity.{key} to at most {largest:.4f} rad (from {band:g} rad)")
+        out.append(f"or set singularity.{key} to at most {quote(largest, 4, up=False)} rad (from {band:g} rad)")
     return out
 
 
@@ -460,8 +462,8 @@ def _side_range(reg: Region, k: int, side: int, rail: tuple[float, float]) -> st
     """The cart positions on ``side`` of the forbidden interval at sample k, within the rail."""
     edge = reg.edge(k, side)
     if side == BELOW:
-        return f"q0 < {edge:.4f} m" if edge > rail[0] else ""
-    return f"q0 > {edge:.4f} m" if edge < rail[1] else ""
+        return f"q0 < {quote(edge, 4, up=False)} m" if edge > rail[0] else ""
+    return f"q0 > {quote(edge, 4, up=True)} m" if edge < rail[1] else ""
 
 
 def _warnings(robot: Robot, motion: SegmentMotion, joints: np.ndarray) -> list[str]:

@@ -665,3 +665,19 @@ def test_the_wrist_band_is_steered_on_two_axes(tmp_path, monkeypatch):
     assert result.exit_code == 1, result.output
     assert re.search(r"segment 1 \(A -> B\): wrist: at t = [0-9.]+ s the base path puts q5 inside the wrist band "
                      r"\(\|sin q5\| = 0\.2[0-4][0-9]{2}\)", " ".join(result.output.split())), result.output
+
+
+def test_the_elbow_band_check_quotes_passes(tmp_path):
+    """The band ``check`` quotes for the narrowed travel ("set singularity.elbow to at most X rad") is
+    rounded toward the passing side: the program with that band plans, and one a unit of its last
+    digit wider is refused (the quoted value is the boundary to its fourth decimal)."""
+    narrow = with_y_travel(load(KEEP), -0.5, 0.132)
+    code, segment = check_segment(write(narrow, tmp_path / "narrow.yaml"))
+    assert code == 1 and segment["reason"] == "elbow", segment
+    (hint,) = [h for h in segment["hints"] if "singularity.elbow to at most" in h]
+    quoted = float(re.search(r"at most ([0-9.]+) rad", hint).group(1))
+    assert 0.0 < quoted < narrow["singularity"]["elbow"]
+    for band, code in ((quoted, 0), (round(quoted + 1e-4, 4), 1)):
+        narrow["singularity"]["elbow"] = band
+        result = plan(write(narrow, tmp_path / f"band_{band}.yaml"), tmp_path / f"band_{band}.csv")
+        assert result.exit_code == code, (band, result.output)

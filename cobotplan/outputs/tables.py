@@ -8,6 +8,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..plan import Plan
+from ..threshold import quote
 
 if TYPE_CHECKING:
     from rich.console import JustifyMethod
@@ -61,5 +62,5 @@ def check_table(result) -> Table:
         if s.detail and not s.feasible:
             notes.insert(0, s.detail)
         table.add_row(str(s.index), escape(f"{s.start} -> {s.end}"), "yes" if s.feasible else "NO",
-                      s.reason or "-", f"{s.max_radius:.4f}", escape("\n".join(notes)) or "-")
+                      s.reason or "-", quote(s.max_radius, 4, up=False), escape("\n".join(notes)) or "-")
     return table
