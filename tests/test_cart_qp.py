@@ -114,14 +114,20 @@ def _random_feasible_qp(rng, n1, rest=False, velocity=True, acceleration=True, w
 # -- banded QP against a reference solver ---------------------------------------------------
 
 
+#: Screen distances [m] every reference test runs with: none, and one that leaves most rows out of the
+#: first solve (the start is the straight line, the bounds are within 0.15 m of a wiggly law).
+SCREENS = (None, 0.02)
+
+
+@pytest.mark.parametrize("screen", SCREENS)
 @pytest.mark.parametrize("seed", range(12))
-def test_banded_qp_matches_slsqp(seed):
+def test_banded_qp_matches_slsqp(seed, screen):
     rng = np.random.default_rng(seed)
     n1 = int(rng.integers(20, 41))
     qp, x_ref = _random_feasible_qp(rng, n1, rest=bool(seed % 3 == 0), velocity=seed % 4 != 1,
                                     acceleration=seed % 4 != 2)
     start = np.linspace(x_ref[0], x_ref[-1], n1)
-    res = solve(qp, start)
+    res = solve(qp, start, screen=screen)
     assert res.converged
     assert np.all(np.isfinite(res.x))
     assert _violation(qp, res.x) <= 1e-8
@@ -137,21 +143,31 @@ def test_banded_qp_matches_slsqp(seed):
     assert np.max(np.abs(res.x - ref.x)) < 1e-3
     assert f_qp <= _objective(x_ref, qp.w1, qp.w2) + 1e-12  # no worse than the known feasible law
     # tightened, it converges to the same minimiser (unique: strictly convex with ends fixed)
-    tight = solve(qp, start, tol=1e-11)
+    tight = solve(qp, start, tol=1e-11, screen=screen)
     assert tight.converged and _violation(qp, tight.x) <= 1e-9
-    assert _objective(tight.x, qp.w1, qp.w2) == pytest.approx(f_ref, rel=1e-10, abs=1e-14)
+    f_tight = _objective(tight.x, qp.w1, qp.w2)
+    if screen is None:  # from the far rows' large slacks the plain path overshoots the test by orders
+        assert f_tight == pytest.approx(f_ref, rel=1e-10, abs=1e-14)
+    else:  # the stopping test's own bound: the duality gap is at most (inequality sides) · tol · scale
+        sides = 2 * (n1 + (0 if qp.dv is None else n1 - 1) + (0 if qp.da is None else n1 - 2))
+        scale = 1.0 + max(float(np.max(np.abs(b[np.isfinite(b)]), initial=0.0))
+                          for b in (qp.lo, qp.hi, qp.dv if qp.dv is not None else qp.lo,
+                                    qp.da if qp.da is not None else qp.lo))
+        assert abs(f_tight - f_ref) <= sides * 1e-11 * scale
     assert np.max(np.abs(tight.x - ref.x)) < 1e-6
 
 
-def test_banded_qp_unconstrained_is_the_straight_line():
-    """Only the ends fixed, no binding rows: the minimiser of Σ Δx² (+ Σ Δ²x²) is linear."""
+@pytest.mark.parametrize("screen", (None, 1.0))
+def test_banded_qp_unconstrained_is_the_straight_line(screen):
+    """Only the ends fixed, no binding rows: the minimiser of Σ Δx² (+ Σ Δ²x²) is linear (screened,
+    every row is left out: the solve is one Newton step)."""
     n1 = 41
     lo, hi = np.full(n1, -10.0), np.full(n1, 10.0)
     x_fixed = np.zeros(n1)
     x_fixed[0], x_fixed[-1] = 0.2, 0.9
     for w2 in (0.0, 5.0, 400.0):
         qp = Spec(1.0, w2, lo, hi, None, None, np.array([0, n1 - 1]), x_fixed)
-        res = solve(qp, np.zeros(n1))
+        res = solve(qp, np.zeros(n1), screen=screen)
         assert res.converged
         assert np.allclose(res.x, np.linspace(0.2, 0.9, n1), atol=1e-8)
 
@@ -171,9 +187,12 @@ def test_banded_qp_taut_string_around_an_obstacle():
     assert np.allclose(res.x, want, atol=1e-7)
 
 
-def test_banded_qp_speed_limit_binds():
+@pytest.mark.parametrize("screen", (None, 0.05))
+def test_banded_qp_speed_limit_binds(screen):
     """Held at 0 up to k = 5, at least 1 from k = 15: the taut string would ramp at 0.1 m/step,
-    the acceleration weight rounds its corners, so a limit of 0.11 m/step must bind."""
+    the acceleration weight rounds its corners, so a limit of 0.11 m/step must bind (screened,
+    the speed rows start 0.11 m slack and are left out: the first answer breaks them and they
+    are added back)."""
     n1 = 30
     lo, hi = np.full(n1, -np.inf), np.full(n1, np.inf)
     hi[:6] = 0.0
@@ -184,7 +203,7 @@ def test_banded_qp_speed_limit_binds():
     free_run = solve(unlimited, np.zeros(n1))
     assert free_run.converged and np.max(np.diff(free_run.x)) > 0.11  # would be too fast
     qp = Spec(1.0, 50.0, lo, hi, np.full(n1 - 1, 0.11), None, np.array([0, n1 - 1]), x_fixed)
-    res = solve(qp, np.zeros(n1))
+    res = solve(qp, np.zeros(n1), screen=screen)
     assert res.converged
     assert np.max(np.abs(np.diff(res.x))) == pytest.approx(0.11, abs=1e-8)  # binding, not exceeded
     assert _violation(qp, res.x) <= 1e-9
@@ -192,13 +211,14 @@ def test_banded_qp_speed_limit_binds():
     assert _objective(res.x, 1.0, 50.0) == pytest.approx(_objective(ref.x, 1.0, 50.0), rel=1e-6)
 
 
-def test_banded_qp_reports_an_infeasible_problem():
+@pytest.mark.parametrize("screen", (None, 0.05))
+def test_banded_qp_reports_an_infeasible_problem(screen):
     n1 = 25
     lo, hi = np.full(n1, -np.inf), np.full(n1, np.inf)
     lo[10:15] = 2.0
     x_fixed = np.zeros(n1)
     # the cart must get from 0 to >= 2 within 10 steps of at most 0.1
     qp = Spec(1.0, 1.0, lo, hi, np.full(n1 - 1, 0.1), None, np.array([0, n1 - 1]), x_fixed)
-    res = solve(qp, np.zeros(n1))
+    res = solve(qp, np.zeros(n1), screen=screen)
     assert not res.converged or res.max_violation > 1e-6
     assert _violation(qp, res.x) > 1e-6

@@ -50,6 +50,9 @@ SOLVER_TOLERANCE = 1e-7
 REST_TIMINGS = ("quintic", "trapezoidal")
 #: Times the law is solved again with more clearance where the motion between samples dips.
 BETWEEN_ROUNDS = 4
+#: QP rows slacker than this [m] at the start are left out until the answer comes near them
+#: (:func:`.qp.solve`'s ``screen``: the answer is still the minimiser with every row).
+SCREEN_DISTANCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -240,7 +243,7 @@ def _run_law(problem: CartProblem, run: list[int], corridors: dict[int, Corridor
     z0 = np.empty(n)
     z0[0::2] = at_knots
     z0[1::2] = np.gradient(at_knots, knots)
-    result = solve_qp(qp, z0, tol=SOLVER_TOLERANCE)
+    result = solve_qp(qp, z0, tol=SOLVER_TOLERANCE, screen=SCREEN_DISTANCE)
     z = result.x
     if not (np.all(np.isfinite(z)) and result.max_violation <= FEASIBILITY_TOLERANCE):
         return None, result

@@ -203,8 +203,10 @@ def _lapack():
 
 
 def _factor(band: np.ndarray):
-    """Banded Cholesky factor of a symmetric positive definite matrix (upper band storage)."""
-    factor, info = _lapack()[0](band)
+    """Banded Cholesky factor of a symmetric positive definite matrix (upper band storage),
+    computed in place (pass a column-major array, e.g. the transpose of a C-ordered one, so
+    that LAPACK's wrapper copies nothing)."""
+    factor, info = _lapack()[0](band, overwrite_ab=1)
     return factor if info == 0 else None
 
 
@@ -212,55 +214,174 @@ def _back(factor: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     return _lapack()[1](factor, rhs)[0]
 
 
-class _System:
-    """The inequalities as one stack G x <= h: per family, -rows <= -lo, then rows <= hi."""
+class _Block:
+    """One row family's share of the stack G x <= h: its rows with a kept side, ``-row <= -lo`` for
+    those at ``lower`` and ``row <= hi`` for those at ``upper`` (None: every row)."""
 
-    def __init__(self, qp: BandedQP):
+    def __init__(self, rows: Rows, lower: np.ndarray | None, upper: np.ndarray | None, n: int, kd: int):
+        self.rows, self.lower, self.upper = rows, lower, upper
+        width = rows.width
+        self.weights = np.ascontiguousarray(rows.weights.T)  # (width, rows): one contiguous column per term
+        self.columns = [rows.first + k for k in range(width)]
+        self.flat = rows._columns
+        products, ds, cols = rows._normal_pattern
+        self.products = products
+        # flat indices of the products into the transposed band (n, kd + 1): [j, kd - d] = H[j - d, j]
+        self.where = ((rows.first[:, None] + cols[None, :]) * (kd + 1) + (kd - ds)[None, :]).ravel()
+        self.size = len(rows.first)
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """The rows' values at x."""
+        out = self.weights[0] * x.take(self.columns[0])
+        for k in range(1, len(self.columns)):
+            out += self.weights[k] * x.take(self.columns[k])
+        return out
+
+    def combine(self, y_lower: np.ndarray, y_upper: np.ndarray, sign: float) -> np.ndarray:
+        """Per row, y_upper + sign * y_lower gathered onto the rows (either side may be absent)."""
+        if self.lower is None:
+            return y_upper + sign * y_lower
+        out = np.zeros(self.size)
+        out[self.upper] = y_upper
+        if sign > 0:
+            out[self.lower] += y_lower
+        else:
+            out[self.lower] -= y_lower
+        return out
+
+
+class _System:
+    """The inequalities as one stack G x <= h: per family, -rows <= -lo, then rows <= hi.
+
+    ``keep``: per family, masks (lower, upper) of the sides to hold (None: every side, with the
+    bounds that cannot bind set to :data:`_INACTIVE`); rows with no kept side are left out.
+    """
+
+    def __init__(self, qp: BandedQP, keep: list[tuple[np.ndarray, np.ndarray]] | None = None):
         n = qp.size
-        free = np.ones(n, bool)
-        free[qp.fixed] = False
-        self.n, self.families, parts = n, qp.rows, []
-        for rows in qp.rows:
-            cols = rows.first[:, None] + np.arange(rows.width)
-            live = free[cols].any(axis=1)  # rows on fixed unknowns only cannot move
-            parts.append(-np.where(live & np.isfinite(rows.lo), rows.lo, -_INACTIVE))
-            parts.append(np.where(live & np.isfinite(rows.hi), rows.hi, _INACTIVE))
+        self.n = n
+        self.bandwidth = kd = max([len(qp.hessian) - 1] + [rows.width - 1 for rows in qp.rows])
+        bounds = _bounds(qp)
+        self.blocks, parts = [], []
+        for k, (rows, (h_lower, h_upper)) in enumerate(zip(qp.rows, bounds)):
+            if keep is None:
+                self.blocks.append(_Block(rows, None, None, n, kd))
+                parts += [h_lower, h_upper]
+                continue
+            kl, ku = keep[k]
+            used = np.flatnonzero(kl | ku)
+            if used.size == 0:
+                continue
+            sub = Rows(rows.first[used], rows.weights[used], rows.lo[used], rows.hi[used])
+            self.blocks.append(_Block(sub, np.flatnonzero(kl[used]), np.flatnonzero(ku[used]), n, kd))
+            parts += [h_lower[used][kl[used]], h_upper[used][ku[used]]]
         self.h = np.concatenate(parts) if parts else np.zeros(0)
         edges = np.cumsum([0] + [len(p) for p in parts])
         self.slices = [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
-        self.bandwidth = max([len(qp.hessian) - 1] + [rows.width - 1 for rows in qp.rows])
 
     def apply(self, x: np.ndarray) -> np.ndarray:
         out = np.empty(len(self.h))
-        for k, rows in enumerate(self.families):
-            v = rows.apply(x)
-            out[self.slices[2 * k]] = -v
-            out[self.slices[2 * k + 1]] = v
+        for k, block in enumerate(self.blocks):
+            v = block.values(x)
+            if block.lower is None:
+                np.negative(v, out=out[self.slices[2 * k]])
+                out[self.slices[2 * k + 1]] = v
+            else:
+                np.negative(v[block.lower], out=out[self.slices[2 * k]])
+                out[self.slices[2 * k + 1]] = v[block.upper]
         return out
 
     def transpose(self, y: np.ndarray) -> np.ndarray:
         out = np.zeros(self.n)
-        for k, rows in enumerate(self.families):
-            out += rows.transpose(y[self.slices[2 * k + 1]] - y[self.slices[2 * k]], self.n)
+        for k, block in enumerate(self.blocks):
+            r = block.combine(y[self.slices[2 * k]], y[self.slices[2 * k + 1]], -1.0)
+            out += np.bincount(block.flat, (block.rows.weights * r[:, None]).ravel(), minlength=self.n)
         return out
 
-    def add_normal(self, w: np.ndarray, band: np.ndarray) -> None:
-        for k, rows in enumerate(self.families):
-            rows.add_normal(w[self.slices[2 * k]] + w[self.slices[2 * k + 1]], band)
+    def normal(self, w: np.ndarray) -> np.ndarray:
+        """Σ_i w_i g_i g_iᵀ over the stack, in transposed upper band storage (n, kd + 1)."""
+        kd1 = self.bandwidth + 1
+        out = np.zeros(self.n * kd1)
+        for k, block in enumerate(self.blocks):
+            r = block.combine(w[self.slices[2 * k]], w[self.slices[2 * k + 1]], 1.0)
+            out += np.bincount(block.where, (block.products * r[:, None]).ravel(), minlength=out.size)
+        return out.reshape(self.n, kd1)
 
 
-def solve(qp: BandedQP, x_start: np.ndarray, tol: float = 1e-9, max_iterations: int = 150) -> QPResult:
+def _bounds(qp: BandedQP) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per family, the right-hand sides (-lo, hi) of its two sides, :data:`_INACTIVE` where a bound
+    is infinite or the row weighs fixed unknowns only (it cannot move)."""
+    free = np.ones(qp.size, bool)
+    free[qp.fixed] = False
+    out = []
+    for rows in qp.rows:
+        live = free[rows.first[:, None] + np.arange(rows.width)].any(axis=1)
+        out.append((-np.where(live & np.isfinite(rows.lo), rows.lo, -_INACTIVE),
+                    np.where(live & np.isfinite(rows.hi), rows.hi, _INACTIVE)))
+    return out
+
+
+def solve(qp: BandedQP, x_start: np.ndarray, tol: float = 1e-9, max_iterations: int = 150,
+          screen: float | None = None) -> QPResult:
     """Mehrotra predictor-corrector from ``x_start`` (fixed entries taken from ``qp.x_fixed``).
 
     The stopping test is absolute (residuals and every complementarity product below
     ``tol``), so give the objective a natural scale: weights that make typical gradients
     of order one.
 
+    ``screen`` [row units]: solve first without the inequality sides that are slacker than
+    this at ``x_start``; the answer is then held against every row, the sides it breaks or
+    comes within :data:`SCREEN_MARGIN` of are added, and the smaller problem solved again
+    until none is. The first that passes solves a relaxation and meets every row, so it is
+    the whole problem's minimiser (H is positive definite on the free unknowns); only the
+    path there is shorter. None: every side from the start.
+
     On an infeasible problem the iterates diverge: the loop stops at the first non-finite
     direction and the result reports the violation of the last finite iterate.
     """
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        return _solve(qp, x_start, tol, max_iterations)
+        if screen is None:
+            return _solve(qp, _System(qp), x_start, tol, max_iterations)
+        return _screened(qp, x_start, tol, max_iterations, float(screen))
+
+
+#: Slack [row units] below which a side left out by the screen is added back.
+SCREEN_MARGIN = 1e-4
+#: The screened solve's start: every slack at least START_SLACK [row units], every
+#: complementarity product START_GAP (the far sides that centre the plain start are left out).
+START_SLACK = 0.05
+START_GAP = 1e-3
+#: Rounds of the screened solve before every side is taken.
+SCREEN_ROUNDS = 4
+
+
+def _screened(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int, screen: float) -> QPResult:
+    bounds = _bounds(qp)
+    x0 = np.array(x_start, dtype=float)
+    x0[qp.fixed] = qp.x_fixed[qp.fixed]
+    slack = [(rows.apply(x0) + h_lower, h_upper - rows.apply(x0)) for rows, (h_lower, h_upper) in zip(qp.rows, bounds)]
+    keep = [((s_lower <= screen) & (h_lower < _INACTIVE), (s_upper <= screen) & (h_upper < _INACTIVE))
+            for (s_lower, s_upper), (h_lower, h_upper) in zip(slack, bounds)]
+    iterations = 0
+    for _round in range(SCREEN_ROUNDS):
+        result = _solve(qp, _System(qp, keep), x0, tol, max_iterations, centred=True)
+        iterations += result.iterations
+        if not (result.converged and np.all(np.isfinite(result.x))):
+            break
+        grow, violation = False, 0.0
+        for k, (rows, (h_lower, h_upper)) in enumerate(zip(qp.rows, bounds)):
+            v = rows.apply(result.x)
+            s_lower, s_upper = v + h_lower, h_upper - v
+            violation = max(violation, -float(np.min(s_lower, initial=0.0)), -float(np.min(s_upper, initial=0.0)))
+            add_lower = ~keep[k][0] & (s_lower < SCREEN_MARGIN)
+            add_upper = ~keep[k][1] & (s_upper < SCREEN_MARGIN)
+            if add_lower.any() or add_upper.any():
+                keep[k] = (keep[k][0] | add_lower, keep[k][1] | add_upper)
+                grow = True
+        if not grow:
+            return QPResult(result.x, True, iterations, max(violation, 0.0))
+    result = _solve(qp, _System(qp), x0, tol, max_iterations)
+    return QPResult(result.x, result.converged, iterations + result.iterations, result.max_violation)
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> float:
@@ -268,9 +389,9 @@ def _dot(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.add.reduce(a * b))
 
 
-def _solve(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int) -> QPResult:
+def _solve(qp: BandedQP, system: _System, x_start: np.ndarray, tol: float, max_iterations: int,
+           centred: bool = False) -> QPResult:
     n = qp.size
-    system = _System(qp)
     kd = system.bandwidth
     x = np.array(x_start, dtype=float)
     x[qp.fixed] = qp.x_fixed[qp.fixed]
@@ -280,6 +401,7 @@ def _solve(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int) -
     q_band = np.zeros((kd + 1, n))
     q_band[kd + 1 - len(qp.hessian):] = qp.hessian
     q_band[kd] += 1e-12 * max(float(np.max(np.abs(qp.hessian), initial=0.0)), 1.0)
+    q_band_t = np.ascontiguousarray(q_band.T)  # (n, kd + 1): its transpose is LAPACK's column-major band
     gradient = np.zeros(n) if qp.gradient is None else np.asarray(qp.gradient, dtype=float)
 
     def hess_mul(v: np.ndarray) -> np.ndarray:
@@ -291,17 +413,35 @@ def _solve(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int) -
 
     h = system.h
     m = len(h)
-    if m == 0:
-        return QPResult(x, True, 0, 0.0)
-    s = np.maximum(h - system.apply(x), 1e-3)
-    z = np.minimum(1.0, 1.0 / s)  # rows that cannot bind start with small duals
     # Band entries coupling a fixed unknown to others: zeroed so fixed unknowns never move.
     cut = [(kd - k, np.concatenate((fixed[fixed >= k], fixed[fixed + k < n] + k))) for k in range(1, kd + 1)]
+
+    def factored(band: np.ndarray):
+        """The Cholesky factor of a Newton matrix (transposed band storage, overwritten) with the
+        fixed unknowns decoupled, or None when it is not positive definite to working precision."""
+        band[fixed, kd] = 1.0
+        for row, idx in cut:
+            band[idx, row] = 0.0
+        return _factor(band.T)
+
+    if m == 0:  # no inequality: the minimiser over the free unknowns, in one Newton step
+        factor = factored(q_band_t.copy())
+        if factor is not None:
+            rhs = -(hess_mul(x) + gradient)
+            rhs[fixed] = 0.0
+            x += _back(factor, rhs)
+        return QPResult(x, factor is not None, 1, 0.0)
+    if centred:  # every side at least START_SLACK from its bound, with s z = START_GAP
+        s = np.maximum(h - system.apply(x), START_SLACK)
+        z = np.minimum(1.0, START_GAP / s)
+    else:
+        s = np.maximum(h - system.apply(x), 1e-3)
+        z = np.minimum(1.0, 1.0 / s)  # rows that cannot bind start with small duals
     scale = 1.0 + float(np.max(np.abs(h[np.abs(h) < _INACTIVE]), initial=0.0))
     it, converged = 0, False
     for it in range(1, max_iterations + 1):  # noqa: B007 (the count is returned after the loop)
         r_d = hess_mul(x) + gradient + system.transpose(z)
-        r_d[~free] = 0.0
+        r_d[fixed] = 0.0
         r_p = system.apply(x) + s - h
         mu = _dot(s, z) / m
         if (np.max(np.abs(r_p)) <= tol * scale and np.max(np.abs(r_d)) <= tol
@@ -309,12 +449,9 @@ def _solve(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int) -
             converged = True
             break
         w = z / s
-        band = q_band.copy()
-        system.add_normal(w, band)
-        band[kd, fixed] = 1.0
-        for row, idx in cut:
-            band[row, idx] = 0.0
-        factor = _factor(band)
+        band = system.normal(w)
+        band += q_band_t
+        factor = factored(band)
         if factor is None:  # not positive definite to working precision: stop where we are
             break
 
@@ -336,7 +473,7 @@ def _solve(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int) -
         dx, ds, dz = direction(z)  # affine: r_c = s z
         a_aff = step_length(ds, dz)
         mu_aff = _dot(s + a_aff * ds, z + a_aff * dz) / m
-        sigma = (mu_aff / mu) ** 3
+        sigma = (mu_aff / mu) ** 3 if mu > 0 else 0.0
         dx, ds, dz = direction(z + (ds * dz - sigma * mu) / s)
         alpha = 0.99 * step_length(ds, dz)
         if not (np.all(np.isfinite(dx)) and np.isfinite(alpha)):  # diverging: infeasible problem
