@@ -223,19 +223,12 @@ class ArmGeometry:
         """
         x = np.asarray(x, dtype=float)
         kin = self.kin
-        w = self.wrist_centre
         h = self.tool_axis
-        wx, wy, wz = (self._take(w[:, i], x, samples) for i in range(3))
+        r2, vx, c1, s1 = self._shoulder(x, samples, edge)
+        wz = self._take(self.wrist_centre[:, 2], x, samples)
         hx, hy, hz = (self._take(h[:, i], x, samples) for i in range(3))
-        ux, uy, uz = self.rail_direction
+        uz = self.rail_direction[2]
         with np.errstate(invalid="ignore", divide="ignore"):
-            px, py = wx - x * ux, wy - x * uy
-            r2 = px * px + py * py
-            r = np.sqrt(r2)
-            vx2 = (r - kin.d4) * (r + kin.d4)
-            vx = self.shoulder_sign * np.sqrt(np.maximum(vx2, 0.0) if edge else vx2)  # NaN inside the hole
-            c1 = (vx * px - kin.d4 * py) / r2
-            s1 = (vx * py + kin.d4 * px) / r2
             c5 = hx * s1 - hy * c1
             zx = hx * c1 + hy * s1
             s5 = np.sqrt(zx * zx + hz * hz)
@@ -244,6 +237,22 @@ class ArmGeometry:
             t = vx * hz - vy * zx
             d2 = a0 + 2.0 * kin.d5 * self.wrist_sign * t / s5
         return {"r2": r2, "vx": vx, "c1": c1, "s1": s1, "c5": c5, "s5": s5, "a0": a0, "t": t, "d2": d2}
+
+    def _shoulder(self, x: np.ndarray, samples, edge: bool) -> tuple[np.ndarray, ...]:
+        """(r², vx, cos q1, sin q1) at cart positions ``x`` [m] (:meth:`_state`'s first part)."""
+        kin = self.kin
+        w = self.wrist_centre
+        wx, wy = (self._take(w[:, i], x, samples) for i in range(2))
+        ux, uy = self.rail_direction[0], self.rail_direction[1]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            px, py = wx - x * ux, wy - x * uy
+            r2 = px * px + py * py
+            r = np.sqrt(r2)
+            vx2 = (r - kin.d4) * (r + kin.d4)
+            vx = self.shoulder_sign * np.sqrt(np.maximum(vx2, 0.0) if edge else vx2)  # NaN inside the hole
+            c1 = (vx * px - kin.d4 * py) / r2
+            s1 = (vx * py + kin.d4 * px) / r2
+        return r2, vx, c1, s1
 
     def _q1(self, x: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """q1 [rad] of the branch at cart positions ``x`` of samples ``rows`` (vx = 0 at the hole's edge)."""
@@ -260,8 +269,8 @@ class ArmGeometry:
     def shoulder_angle(self, x, samples=None) -> np.ndarray:
         """q1 [rad] of the branch, wrapped to (-pi, pi] (unwrap it along a path); inside the reach
         hole, where the branch has no solution, the value at the hole's edge (continuous)."""
-        st = self._state(x, samples, edge=True)
-        return wrap_angle(np.arctan2(st["s1"], st["c1"]))
+        _, _, c1, s1 = self._shoulder(np.asarray(x, dtype=float), samples, edge=True)
+        return wrap_angle(np.arctan2(s1, c1))
 
     def wrist_sine(self, x, samples=None) -> np.ndarray:
         """|sin q5| [-] of the branch (the same on both wrist branches)."""

@@ -85,29 +85,55 @@ def gaps(obstacles: Obstacles) -> Gaps:
 
     With the intervals sorted by their lower ends, gap j runs from what intervals 0..j-1
     cover (at least the rail's start) to interval j's lower end (the rail's end for the
-    last); it exists when that is a positive length and interval j exists.
+    last); it exists when that is a positive length and interval j exists. The work is
+    done with the intervals as rows (K, M), so that every step runs along the samples.
     """
     lo_r, hi_r = obstacles.rail
-    present = ~np.isnan(obstacles.lower)
-    low = np.where(present, np.clip(obstacles.lower, lo_r, hi_r), np.inf)
-    high = np.where(present, np.clip(obstacles.upper, lo_r, hi_r), -np.inf)
-    order = np.argsort(low, axis=1)
-    low = np.take_along_axis(low, order, axis=1)
-    high = np.take_along_axis(high, order, axis=1)
-    rows = len(low)
-    cover = np.maximum.accumulate(np.column_stack([np.full(rows, lo_r), high]), axis=1)
-    ends = np.column_stack([low, np.full(rows, hi_r)])
-    exists = np.column_stack([np.isfinite(low), np.ones(rows, bool)])
-    keep = exists & (ends > cover)
-    count = keep.sum(axis=1)
+    lower, upper = np.ascontiguousarray(obstacles.lower.T), np.ascontiguousarray(obstacles.upper.T)
+    present = ~np.isnan(lower)
+    low = np.where(present, np.clip(lower, lo_r, hi_r), np.inf)
+    high = np.where(present, np.clip(upper, lo_r, hi_r), -np.inf)
+    low, high = _sorted_by_low(low, high)
+    k, rows = low.shape
+    cover = np.empty((k + 1, rows))  # row by row: numpy's accumulate along rows is slow
+    cover[0] = lo_r
+    for i in range(k):
+        np.maximum(cover[i], high[i], out=cover[i + 1])
+    ends = np.empty((k + 1, rows))
+    ends[:k], ends[k] = low, hi_r
+    keep = ends > cover
+    keep[:k] &= np.isfinite(low)
+    rank = np.empty((k + 1, rows), dtype=np.int64)
+    np.subtract(keep[0], 1, out=rank[0], dtype=np.int64)
+    for i in range(k):
+        np.add(rank[i], keep[i + 1], out=rank[i + 1])
+    count = rank[-1] + 1
     width = max(int(count.max(initial=0)), 1)
     g_lo = np.full((rows, width), np.nan)
     g_hi = np.full((rows, width), np.nan)
-    r, c = np.nonzero(keep)
-    rank = (np.cumsum(keep, axis=1) - 1)[r, c]
-    g_lo[r, rank] = cover[r, c]
-    g_hi[r, rank] = ends[r, c]
+    c, r = np.nonzero(keep)
+    g_lo[r, rank[c, r]] = cover[c, r]
+    g_hi[r, rank[c, r]] = ends[c, r]
     return Gaps(g_lo, g_hi, count)
+
+
+#: Compare-exchange networks (pairs of rows) that sort a few rows, by count; more rows: argsort.
+_NETWORKS = {1: (), 2: ((0, 1),), 3: ((0, 1), (1, 2), (0, 1)), 4: ((0, 1), (2, 3), (0, 2), (1, 3), (1, 2))}
+
+
+def _sorted_by_low(low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The intervals (rows of ``low``, ``high``, (K, M)) of every sample sorted by their lower ends
+    (ties in any order: they leave the gaps the same)."""
+    network = _NETWORKS.get(len(low))
+    if network is None:
+        order = np.argsort(low, axis=0)
+        return np.take_along_axis(low, order, axis=0), np.take_along_axis(high, order, axis=0)
+    low, high = low.copy(), high.copy()
+    for i, j in network:
+        swap = low[i] > low[j]
+        low[i], low[j] = np.where(swap, low[j], low[i]), np.where(swap, low[i], low[j])
+        high[i], high[j] = np.where(swap, high[j], high[i]), np.where(swap, high[i], high[j])
+    return low, high
 
 
 @dataclass(frozen=True)
@@ -169,13 +195,14 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
                       f"{obstacles.rail[1]:g}] m is admissible", (), float(t[k]))
     # -- stretches: where the gaps of consecutive samples pair one to one, in order -------
     w = g.lo.shape[1]
-    lo_a, hi_a, lo_b, hi_b = g.lo[:-1], g.hi[:-1], g.lo[1:], g.hi[1:]
+    g_lo, g_hi = np.ascontiguousarray(g.lo.T), np.ascontiguousarray(g.hi.T)  # (w, M): comparisons run along the samples
+    lo_a, hi_a, lo_b, hi_b = g_lo[:, :-1], g_hi[:, :-1], g_lo[:, 1:], g_hi[:, 1:]
     with np.errstate(invalid="ignore"):
-        # overlap[k, i, j]: gap i of sample k overlaps gap j of sample k+1
-        overlap = (np.maximum(lo_a[:, :, None], lo_b[:, None, :]) <= np.minimum(hi_a[:, :, None], hi_b[:, None, :]))
-    same = (g.count[:-1] == g.count[1:]) & np.all(
-        overlap.sum(axis=2) == (np.arange(w)[None, :] < g.count[:-1, None]), axis=1)
-    same &= np.all(np.diagonal(overlap, axis1=1, axis2=2) | (np.arange(w)[None, :] >= g.count[:-1, None]), axis=1)
+        # overlap[i, j, k]: gap i of sample k overlaps gap j of sample k+1
+        overlap = (np.maximum(lo_a[:, None, :], lo_b[None, :, :]) <= np.minimum(hi_a[:, None, :], hi_b[None, :, :]))
+    used = np.arange(w)[:, None] < g.count[None, :-1]  # (w, M - 1): gap i exists at sample k
+    same = (g.count[:-1] == g.count[1:]) & np.all(overlap.sum(axis=1) == used, axis=0)
+    same &= np.all(np.diagonal(overlap, axis1=0, axis2=1).T | ~used, axis=0)
     breaks = np.flatnonzero(~same)  # between sample k and k+1 the structure changes
     bounds_ = np.concatenate(([0], breaks + 1, [m]))
     stretches = [(int(a), int(b) - 1) for a, b in zip(bounds_[:-1], bounds_[1:])]
@@ -216,7 +243,7 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
         for gi_prev, entries in best[s_i - 1].items():
             x_prev = reps[s_i - 1][gi_prev][-1]
             for gi in range(int(g.count[k + 1])):
-                if not overlap[k, gi_prev, gi] or not math.isfinite(nodes[s_i][gi][1]):
+                if not overlap[gi_prev, gi, k] or not math.isfinite(nodes[s_i][gi][1]):
                     continue
                 x_next = reps[s_i][gi][0]
                 step = float(_wrap(angle(np.array([k + 1]), np.array([x_next]))[0]

@@ -32,7 +32,7 @@ from .obstacles import ArmObstacles, arm_obstacles, turn_measure, violated
 from .problem import CartLaw, CartProblem, SegmentLaw
 from .qp import BandedQP
 from .qp import solve as solve_qp
-from .region import Region, clearance_between, region
+from .region import Region, clearance_between
 from .spline import HermiteSpline, acceleration_rows, objective_band, speed_rows, unknown_count, value_rows
 
 #: Time constant τ [s] weighting acceleration against speed in the objective.
@@ -163,7 +163,7 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0, full: bool = True
     # the cart's own speed between samples: its limit, else a generous bound by the flange's
     speed = vmax if vmax else max(step / dt, 0.05)
     radius = planning_radius(step, keep, speed, dt) + extra
-    reg = region(motion, problem.robot.axis_xy, radius, times)
+    reg = positions.with_radius(radius)
     arm = arm_obstacles(problem, j, times, full)
     if isinstance(arm, Finding):
         return arm
@@ -184,7 +184,7 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0, full: bool = True
             return Finding(motion.index, Reason.CART_LIMITS,
                            f"{Reason.CART_LIMITS}: getting round the admissible region by t = {times[k]:.3f} s needs "
                            f"a cart speed of {need:.4g} m/s, cart.max_velocity is {vmax:g} m/s", float(times[k]))
-    return Corridor(times, lo, hi, region(motion, problem.robot.axis_xy, keep, times), arm)
+    return Corridor(times, lo, hi, positions.with_radius(keep), arm)
 
 
 # -- the whole program: runs of segments and their spline ------------------------------------

@@ -102,6 +102,10 @@ class Region:
             return bool(np.all(self.lower[span] > rail[0]))
         return bool(np.all(self.upper[span] < rail[1]))
 
+    def with_radius(self, radius: float) -> Region:
+        """The region of the same flange samples for cylinder radius ``radius`` [m]."""
+        return _region(radius, self.times, self.x_rel, self.y_rel)
+
     def azimuth_change(self, cart: np.ndarray) -> float:
         """Unwrapped change [rad] of the flange's azimuth about the axis along a cart law."""
         phi = np.arctan2(self.y_rel, self.x_rel - cart)
@@ -172,8 +176,10 @@ def region(motion: SegmentMotion, axis_xy: np.ndarray, radius: float, times: np.
     else:
         positions = motion.pose_at(times)[0] if motion.tcp is not None else motion.position_at(times)
         positions[times == motion.t0], positions[times == motion.t1] = motion.positions[0], motion.positions[-1]
-    x_rel = positions[:, 0] - axis_xy[0]
-    y_rel = positions[:, 1] - axis_xy[1]
+    return _region(radius, times, positions[:, 0] - axis_xy[0], positions[:, 1] - axis_xy[1])
+
+
+def _region(radius: float, times: np.ndarray, x_rel: np.ndarray, y_rel: np.ndarray) -> Region:
     disc = radius**2 - y_rel**2
     half = np.sqrt(np.where(disc > 0.0, disc, np.nan))
     return Region(float(radius), times, x_rel - half, x_rel + half, x_rel, y_rel)
