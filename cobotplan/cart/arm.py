@@ -469,37 +469,40 @@ def _classify(geom: ArmGeometry, x: np.ndarray, radius: float, wrist_cos: float 
     ``|D - |v|| <= d5`` already decides a comparison of D² with a threshold, D² is not computed.
     ``shoulder_only``: the reach hole alone (1 inside it, else 0).
     """
+    # computed on xᵀ (P, M), so that every operation runs along the samples
+    xt = np.ascontiguousarray(np.asarray(x, dtype=float).T)
     kin = geom.kin
     w, u = geom.wrist_centre, geom.rail_direction
     mu2 = u[0] ** 2 + u[1] ** 2
-    bq = (w[:, 0] * u[0] + w[:, 1] * u[1])[:, None]
-    cq = (w[:, 0] ** 2 + w[:, 1] ** 2)[:, None]
-    shoulder = mu2 * x * x - 2.0 * bq * x + cq < radius ** 2
+    bq = w[:, 0] * u[0] + w[:, 1] * u[1]
+    cq = w[:, 0] ** 2 + w[:, 1] ** 2
+    shoulder = mu2 * xt * xt - 2.0 * bq * xt + cq < radius ** 2
     if shoulder_only:
-        return shoulder.astype(np.int8)
-    centre, kappa = (v[:, None] for v in geom.reach_frame)
-    v = np.sqrt(np.maximum((x - centre) ** 2 + kappa, 0.0))
+        return np.ascontiguousarray(shoulder.astype(np.int8).T)
+    centre, kappa = geom.reach_frame
+    v = np.sqrt(np.maximum((xt - centre) ** 2 + kappa, 0.0))
     d2_lo, d2_hi = np.maximum(v - kin.d5, 0.0) ** 2, (v + kin.d5) ** 2  # bounds on D²
     thresholds = elbow_thresholds(kin, 0.0) + (() if bands is None else bands)
     open_ = [(d2_lo <= k) & (d2_hi >= k) for k in thresholds]  # the bounds do not decide
     need = ~shoulder & (np.logical_or.reduce(open_) if wrist_cos is None else True)
-    d2 = np.full(x.shape, np.nan)  # exact D² where needed (NaN compares False)
-    c5 = np.zeros(x.shape)
+    d2 = np.full(xt.shape, np.nan)  # exact D² where needed (NaN compares False)
+    c5 = np.zeros(xt.shape)
     if need.sum() > 0.5 * need.size:  # most points: all of them at once
-        st = geom._state(x)
-        d2, c5 = np.where(need, st["d2"], np.nan), st["c5"]
+        st = geom._state(xt.T)
+        d2, c5 = np.where(need, st["d2"].T, np.nan), st["c5"].T
     elif need.any():
-        rows, _ = np.nonzero(need)
-        st = geom._state(x[need], rows)
+        _, rows = np.nonzero(need)
+        st = geom._state(xt[need], rows)
         d2[need], c5[need] = st["d2"], st["c5"]
     with np.errstate(invalid="ignore"):
         above = [(d2_lo > k) | (o & (d2 > k)) for k, o in zip(thresholds, open_)]  # D² > k
         below = [(d2_hi < k) | (o & (d2 < k)) for k, o in zip(thresholds, open_)]  # D² < k
         reach = ~shoulder & (above[0] | below[1] | (need & np.isnan(d2)))  # NaN: an exact wrist singularity
         free = ~shoulder & ~reach
-        band_w = free & (np.abs(c5) > wrist_cos) if wrist_cos is not None else np.zeros(x.shape, dtype=bool)
-        band_e = free & ~band_w & (above[2] | below[3]) if bands is not None else np.zeros(x.shape, dtype=bool)
-    return np.select([shoulder, reach, band_w, band_e], [1, 2, 3, 4], 0).astype(np.int8)
+        band_w = free & (np.abs(c5) > wrist_cos) if wrist_cos is not None else np.zeros(xt.shape, dtype=bool)
+        band_e = free & ~band_w & (above[2] | below[3]) if bands is not None else np.zeros(xt.shape, dtype=bool)
+    codes = np.select([shoulder, reach, band_w, band_e], [1, 2, 3, 4], 0).astype(np.int8)
+    return np.ascontiguousarray(codes.T)
 
 
 def _check_rail(rail) -> tuple[float, float]:

@@ -304,18 +304,18 @@ def solve(problem: CartProblem) -> CartLaw:
                 continue
             for j in run:
                 c = corridors[j]
-                x = spline.at(c.times)[0]
+                x = spline.value(c.times)
                 if c.arm is not None and violated(c.arm, problem, x):
                     full[j] = again = True
                     continue
                 between = clearance_between(problem.motions[j], problem.robot.axis_xy, c.times, x,
-                                            lambda t, s=spline: s.at(t)[0], substeps=2)
+                                            spline.value, substeps=2)
                 keep = problem.segment(j).keep_radius
                 if float(between.min(initial=np.inf)) <= keep:
                     extra[j] += keep - float(between.min()) + 1e-6
                     dipped = True
                 m = problem.motions[j]
-                positions = spline.at(m.times)[0]
+                positions = spline.value(m.times)
                 positions[0], positions[-1] = m.q_start[0], m.q_end[0]
                 out[j] = SegmentLaw(m, positions, spline=spline)
         if not (dipped or again):

@@ -257,11 +257,12 @@ class _System:
     bounds that cannot bind set to :data:`_INACTIVE`); rows with no kept side are left out.
     """
 
-    def __init__(self, qp: BandedQP, keep: list[tuple[np.ndarray, np.ndarray]] | None = None):
+    def __init__(self, qp: BandedQP, keep: list[tuple[np.ndarray, np.ndarray]] | None = None,
+                 bounds: list[tuple[np.ndarray, np.ndarray]] | None = None):
         n = qp.size
         self.n = n
         self.bandwidth = kd = max([len(qp.hessian) - 1] + [rows.width - 1 for rows in qp.rows])
-        bounds = _bounds(qp)
+        bounds = _bounds(qp) if bounds is None else bounds
         self.blocks, parts = [], []
         for k, (rows, (h_lower, h_upper)) in enumerate(zip(qp.rows, bounds)):
             if keep is None:
@@ -359,12 +360,13 @@ def _screened(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int
     bounds = _bounds(qp)
     x0 = np.array(x_start, dtype=float)
     x0[qp.fixed] = qp.x_fixed[qp.fixed]
-    slack = [(rows.apply(x0) + h_lower, h_upper - rows.apply(x0)) for rows, (h_lower, h_upper) in zip(qp.rows, bounds)]
+    values = [rows.apply(x0) for rows in qp.rows]
+    slack = [(v + h_lower, h_upper - v) for v, (h_lower, h_upper) in zip(values, bounds)]
     keep = [((s_lower <= screen) & (h_lower < _INACTIVE), (s_upper <= screen) & (h_upper < _INACTIVE))
             for (s_lower, s_upper), (h_lower, h_upper) in zip(slack, bounds)]
     iterations = 0
     for _round in range(SCREEN_ROUNDS):
-        result = _solve(qp, _System(qp, keep), x0, tol, max_iterations, centred=True)
+        result = _solve(qp, _System(qp, keep, bounds), x0, tol, max_iterations, centred=True)
         iterations += result.iterations
         if not (result.converged and np.all(np.isfinite(result.x))):
             break
@@ -380,7 +382,7 @@ def _screened(qp: BandedQP, x_start: np.ndarray, tol: float, max_iterations: int
                 grow = True
         if not grow:
             return QPResult(result.x, True, iterations, max(violation, 0.0))
-    result = _solve(qp, _System(qp), x0, tol, max_iterations)
+    result = _solve(qp, _System(qp, None, bounds), x0, tol, max_iterations)
     return QPResult(result.x, result.converged, iterations + result.iterations, result.max_violation)
 
 

@@ -214,7 +214,7 @@ def clearance_between(motion: SegmentMotion, axis_xy: np.ndarray, times: np.ndar
     sub = max(2, min(substeps, DENSE_POINTS // n)) // 2 * 2  # even: the interval's midpoint is a point
     frac = np.arange(sub * n + 1) / sub
     t = np.interp(frac, np.arange(n + 1), times)
-    p = motion.position_at(t)[:, :2]
+    p = motion.position_at(t)
     if cart_at is not None:
         x = cart_at(t)
     else:
@@ -222,16 +222,22 @@ def clearance_between(motion: SegmentMotion, axis_xy: np.ndarray, times: np.ndar
         grid = np.arange(n + 1)
         x = np.interp(frac, grid, cart) if cart.ndim == 1 else \
             np.column_stack([np.interp(frac, grid, c) for c in cart.T])
-    rel = p - np.asarray(axis_xy, dtype=float)
+    # the flange relative to the axis, one contiguous array per coordinate
+    px, py = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
+    axis = np.asarray(axis_xy, dtype=float)
+    rx, ry = px - axis[0], py - axis[1]
     if np.ndim(x) == 1:
-        rel[:, 0] -= x
+        rx -= x
     else:
-        rel -= x
-    d = np.hypot(rel[:, 0], rel[:, 1])
-    chord = np.linalg.norm(np.diff(rel, axis=0), axis=1)
+        rx -= x[:, 0]
+        ry -= x[:, 1]
+    d = np.hypot(rx, ry)
+    dx, dy = np.diff(rx), np.diff(ry)
+    chord = np.sqrt(dx * dx + dy * dy)
     near = np.minimum(d[:-1], d[1:])
-    ends = p[::sub]
-    bow = np.linalg.norm(p[sub // 2::sub] - 0.5 * (ends[1:] + ends[:-1]), axis=1)
+    ex, ey = px[::sub], py[::sub]
+    bx, by = px[sub // 2::sub] - 0.5 * (ex[1:] + ex[:-1]), py[sub // 2::sub] - 0.5 * (ey[1:] + ey[:-1])
+    bow = np.sqrt(bx * bx + by * by)
     bound = np.sqrt(np.maximum(near**2 - 0.25 * chord**2, 0.0)).reshape(n, sub).min(axis=1)
     return bound - 2.0 * bow / sub**2
 

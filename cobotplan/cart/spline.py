@@ -61,23 +61,40 @@ class HermiteSpline:
 
     @cached_property
     def _power(self) -> np.ndarray:
-        """Per piece, the cubic's coefficients in u (c0, c1, c2, c3) [m], (pieces, 4)."""
+        """Per piece, the cubic's coefficients in u (c0, c1, c2, c3) [m], one row each (4, pieces)."""
         h = np.diff(self.knots)
         p0, p1 = self.values[:-1], self.values[1:]
         m0, m1 = self.slopes[:-1] * h, self.slopes[1:] * h
-        return np.column_stack([p0, m0, 3.0 * (p1 - p0) - 2.0 * m0 - m1, 2.0 * (p0 - p1) + m0 + m1])
+        return np.stack([p0, m0, 3.0 * (p1 - p0) - 2.0 * m0 - m1, 2.0 * (p0 - p1) + m0 + m1])
+
+    def _locate(self, t: np.ndarray):
+        """Piece index, u, h and the coefficients at times ``t``, and where t is a knot (its index)."""
+        t = np.asarray(t, dtype=float)
+        knots = self.knots
+        right = np.searchsorted(knots, t, side="right")
+        i = np.clip(right - 1, 0, len(knots) - 2)
+        lo = knots.take(i)
+        h = knots.take(i + 1) - lo
+        u = np.clip((t - lo) / h, 0.0, 1.0)
+        c0, c1, c2, c3 = (row.take(i) for row in self._power)
+        knot = np.maximum(right - 1, 0)
+        exact = (right > 0) & (knots.take(knot) == t)  # knots increase: t's knot is right - 1
+        return u, h, (c0, c1, c2, c3), knot[exact], exact
+
+    def value(self, t: np.ndarray) -> np.ndarray:
+        """Position [m] at times ``t`` [s] (:meth:`at`'s first part)."""
+        u, _, (c0, c1, c2, c3), knot, exact = self._locate(t)
+        x = ((c3 * u + c2) * u + c1) * u + c0  # Horner in u on the piece's cubic
+        x[exact] = self.values[knot]
+        return x
 
     def at(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Position [m] and speed [m/s] at times ``t`` [s]; exactly the knots' values there."""
-        t = np.asarray(t, dtype=float)
-        i, u, h = self._pieces(t)
-        c = self._power[i]  # Horner in u on the piece's cubic
-        x = ((c[:, 3] * u + c[:, 2]) * u + c[:, 1]) * u + c[:, 0]
-        v = ((3.0 * c[:, 3] * u + 2.0 * c[:, 2]) * u + c[:, 1]) / h
-        at_knot = np.searchsorted(self.knots, t)
-        exact = (at_knot < len(self.knots)) & (self.knots[np.minimum(at_knot, len(self.knots) - 1)] == t)
-        x[exact] = self.values[at_knot[exact]]
-        v[exact] = self.slopes[at_knot[exact]]
+        u, h, (c0, c1, c2, c3), knot, exact = self._locate(t)
+        x = ((c3 * u + c2) * u + c1) * u + c0  # Horner in u on the piece's cubic
+        v = ((3.0 * c3 * u + 2.0 * c2) * u + c1) / h
+        x[exact] = self.values[knot]
+        v[exact] = self.slopes[knot]
         return x, v
 
     def acceleration(self, t: np.ndarray) -> np.ndarray:
