@@ -220,6 +220,10 @@ class _Block:
 
     def __init__(self, rows: Rows, lower: np.ndarray | None, upper: np.ndarray | None, n: int, kd: int):
         self.rows, self.lower, self.upper = rows, lower, upper
+        size = len(rows.first)
+        # one side held on every row: the stack's part is the rows themselves, nothing to gather
+        self.only = None if lower is None else ("upper" if len(upper) == size and not len(lower) else
+                                                "lower" if len(lower) == size and not len(upper) else None)
         width = rows.width
         self.weights = np.ascontiguousarray(rows.weights.T)  # (width, rows): one contiguous column per term
         self.columns = [rows.first + k for k in range(width)]
@@ -241,6 +245,10 @@ class _Block:
         """Per row, y_upper + sign * y_lower gathered onto the rows (either side may be absent)."""
         if self.lower is None:
             return y_upper + sign * y_lower
+        if self.only == "upper":
+            return y_upper
+        if self.only == "lower":
+            return y_lower if sign > 0 else -y_lower
         out = np.zeros(self.size)
         out[self.upper] = y_upper
         if sign > 0:
@@ -287,6 +295,10 @@ class _System:
             if block.lower is None:
                 np.negative(v, out=out[self.slices[2 * k]])
                 out[self.slices[2 * k + 1]] = v
+            elif block.only == "upper":
+                out[self.slices[2 * k + 1]] = v
+            elif block.only == "lower":
+                np.negative(v, out=out[self.slices[2 * k]])
             else:
                 np.negative(v[block.lower], out=out[self.slices[2 * k]])
                 out[self.slices[2 * k + 1]] = v[block.upper]
@@ -350,7 +362,7 @@ def solve(qp: BandedQP, x_start: np.ndarray, tol: float = 1e-9, max_iterations: 
 SCREEN_MARGIN = 1e-4
 #: The screened solve's start: every slack at least START_SLACK [row units], every
 #: complementarity product START_GAP (the far sides that centre the plain start are left out).
-START_SLACK = 0.05
+START_SLACK = 0.1
 START_GAP = 1e-3
 #: Rounds of the screened solve before every side is taken.
 SCREEN_ROUNDS = 4

@@ -97,7 +97,9 @@ class Region:
 
     def fits_rail(self, blob: Blob, side: int, rail: tuple[float, float]) -> bool:
         """Whether the cart can pass ``blob`` on ``side`` without leaving the rail."""
-        span = blob.span
+        return self._fits(blob.span, side, rail)
+
+    def _fits(self, span: slice, side: int, rail: tuple[float, float]) -> bool:
         if side == BELOW:
             return bool(np.all(self.lower[span] > rail[0]))
         return bool(np.all(self.upper[span] < rail[1]))
@@ -114,11 +116,18 @@ class Region:
     def blobs(self, cart_start: float, cart_end: float) -> list[Blob]:
         """The blobs, each with its winding and any side the taught cart forces."""
         out = []
-        for first, last in self.runs():
+        for first, last, forced in self._spans(cart_start, cart_end):
             idx = slice(first, last + 1)
             lo, hi = self.lower[idx], self.upper[idx]
             pad = 1e-3 * self.radius
             turn = (self._span_change(hi + pad, first, last) - self._span_change(lo - pad, first, last))
+            out.append(Blob(first, last, int(round(turn / (2 * math.pi))), forced))
+        return out
+
+    def _spans(self, cart_start: float, cart_end: float) -> list[tuple[int, int, int | None]]:
+        """The blobs' sample runs (first, last) and the side the taught cart forces on each (or None)."""
+        out = []
+        for first, last in self.runs():
             forced = None
             if first == 0:
                 # the side of the flange the cart is on (also when an inflated radius
@@ -127,7 +136,7 @@ class Region:
             if last == len(self.times) - 1:
                 side = self.side(-1, cart_end)
                 forced = side if forced is None else forced  # conflict is the 'crossing' verdict
-            out.append(Blob(first, last, int(round(turn / (2 * math.pi))), forced))
+            out.append((first, last, forced))
         return out
 
     def _span_change(self, cart: np.ndarray, first: int, last: int) -> float:
@@ -279,13 +288,13 @@ def assess(reg: Region, cart_start: float, cart_end: float, rail: tuple[float, f
                            f"{Reason.CROSSING}: the region spans the whole segment and the cart starts "
                            f"{SIDE_NAMES[side0]} it and ends {SIDE_NAMES[side1]} it")
     lo, hi = rail
-    for blob in reg.blobs(cart_start, cart_end):
-        sides = (blob.forced,) if blob.forced is not None else (BELOW, ABOVE)
-        if not any(reg.fits_rail(blob, s, rail) for s in sides):
-            first, last, span = blob.first, blob.last, blob.span
+    for first, last, forced in reg._spans(cart_start, cart_end):  # the blobs (their windings are not needed)
+        span = slice(first, last + 1)
+        sides = (forced,) if forced is not None else (BELOW, ABOVE)
+        if not any(reg._fits(span, s, rail) for s in sides):
             k = first + int(np.argmax((reg.lower[span] <= lo) | (reg.upper[span] >= hi)))
-            which = ("on both sides" if blob.forced is None
-                     else f"on the side the taught cart positions impose ({SIDE_NAMES[blob.forced]})")
+            which = ("on both sides" if forced is None
+                     else f"on the side the taught cart positions impose ({SIDE_NAMES[forced]})")
             return Finding(segment, Reason.RAIL,
                            f"{Reason.RAIL}: between t = {t[first]:.3f} s and {t[last]:.3f} s the region blocks "
                            f"the rail [{lo:g}, {hi:g}] m {which} (at t = {t[k]:.3f} s it spans "
