@@ -916,35 +916,40 @@ def _pieces_to_intervals(points: np.ndarray, lo: float, hi: float, classify, cau
             if dup.any():
                 pts[:, 1:][dup] = np.nan
                 pts = np.sort(pts, axis=1)
-    count = np.count_nonzero(np.isfinite(pts), axis=1)
+    # the breakpoints and pieces as rows ((n + 1, M) for pieces), so that every step runs along the samples
+    pts = np.ascontiguousarray(pts.T)
+    count = np.count_nonzero(np.isfinite(pts), axis=0)
     n = int(count.max(initial=0))
-    pts = pts[:, :n]
-    j = np.arange(n + 1)[None, :]
-    last = j == count[:, None]
-    valid = j <= count[:, None]
-    left = np.concatenate([np.full((m, 1), lo), pts], axis=1)
-    right = np.where(last, hi, np.concatenate([pts, np.full((m, 1), hi)], axis=1))
+    pts = pts[:n]
+    j = np.arange(n + 1)[:, None]
+    last = j == count[None, :]
+    valid = j <= count[None, :]
+    left = np.empty((n + 1, m))
+    left[0], left[1:] = lo, pts
+    right = np.empty((n + 1, m))
+    right[:n], right[n] = pts, hi
+    right[last] = hi
     with np.errstate(invalid="ignore"):
         probe = 0.5 * (left + right)
         if not math.isfinite(lo) or not math.isfinite(hi):
             probe = np.where(np.isinf(left), np.where(np.isinf(right), 0.0, right - 1.0),
                              np.where(np.isinf(right), left + 1.0, probe))
-    code = np.where(valid, classify(np.where(valid, probe, 0.0)), 0)
+    code = np.where(valid, classify(np.where(valid, probe, 0.0).T).T, 0)
     # a sliver (e.g. between a wrist singularity and a root of D² - K next to it) takes its left
     # neighbour's cause, so that it neither makes an interval nor splits one
     sliver = valid & (right - left <= SLIVER)
-    sliver[:, 0] = False
-    for col in np.flatnonzero(sliver.any(axis=0)):
-        code[:, col] = np.where(sliver[:, col], code[:, col - 1], code[:, col])
+    sliver[0] = False
+    for col in np.flatnonzero(sliver.any(axis=1)):
+        code[col] = np.where(sliver[col], code[col - 1], code[col])
     prev = np.zeros_like(code)
-    prev[:, 1:] = code[:, :-1]
+    prev[1:] = code[:-1]
     nxt = np.zeros_like(code)
-    nxt[:, :-1] = code[:, 1:]
-    rs, cs = np.nonzero((code > 0) & (code != prev))  # run starts, row by row, left to right
-    re, ce = np.nonzero((code > 0) & (code != nxt))  # their ends, in the same order
-    kind = code[rs, cs]
-    lower = np.where(cs == 0, -math.inf, left[rs, cs])
-    upper = np.where(ce == count[re], math.inf, right[re, ce])
+    nxt[:-1] = code[1:]
+    rs, cs = np.nonzero(((code > 0) & (code != prev)).T)  # run starts, sample by sample, left to right
+    re, ce = np.nonzero(((code > 0) & (code != nxt)).T)  # their ends, in the same order
+    kind = code[cs, rs]
+    lower = np.where(cs == 0, -math.inf, left[cs, rs])
+    upper = np.where(ce == count[re], math.inf, right[ce, re])
     lowers, uppers, labels = [], [], []
     for cause in causes:
         sel = np.flatnonzero(kind == _CODES[cause])
