@@ -163,6 +163,11 @@ def elbow_thresholds(kin: URKinematics, angle: float) -> tuple[float, float]:
 # -- per-sample geometry ----------------------------------------------------------------
 
 
+#: ``samples`` value of :class:`ArmGeometry`'s evaluations for cart positions (P, M): the samples
+#: along the last axis (the layout the vectorised classifier works in).
+_ALONG = "along the last axis"
+
+
 @dataclass(frozen=True, eq=False)
 class ArmGeometry:
     """Per-sample data of one branch, in the arm's DH base frame, as functions of the cart.
@@ -210,6 +215,8 @@ class ArmGeometry:
         return 1.0 if (self.branch // 2) % 2 == 0 else -1.0
 
     def _take(self, values: np.ndarray, x: np.ndarray, samples) -> np.ndarray:
+        if samples is _ALONG:  # x (P, M): the samples along its last axis
+            return values
         if samples is not None:
             return values[np.asarray(samples, dtype=int)]
         if x.shape[:1] != (len(values),):
@@ -488,8 +495,8 @@ def _classify(geom: ArmGeometry, x: np.ndarray, radius: float, wrist_cos: float 
     d2 = np.full(xt.shape, np.nan)  # exact D² where needed (NaN compares False)
     c5 = np.zeros(xt.shape)
     if need.sum() > 0.5 * need.size:  # most points: all of them at once
-        st = geom._state(xt.T)
-        d2, c5 = np.where(need, st["d2"].T, np.nan), st["c5"].T
+        st = geom._state(xt, _ALONG)
+        d2, c5 = np.where(need, st["d2"], np.nan), st["c5"]
     elif need.any():
         _, rows = np.nonzero(need)
         st = geom._state(xt[need], rows)

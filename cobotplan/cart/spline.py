@@ -156,9 +156,10 @@ def objective_band(knots: np.ndarray, tau: float) -> np.ndarray:
     blocks *= scale[:, :, None] * scale[:, None, :]
     n = unknown_count(knots)
     band = np.zeros((4, n))
+    first = 2 * np.arange(len(h))
     for a in range(4):
         for b in range(a, 4):
-            np.add.at(band[3 - (b - a)], 2 * np.arange(len(h)) + b, blocks[:, a, b])
+            band[3 - (b - a), first + b] += blocks[:, a, b]  # distinct columns within one (a, b)
     return band
 
 
