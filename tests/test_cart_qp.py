@@ -157,6 +157,37 @@ def test_banded_qp_matches_slsqp(seed, screen):
     assert np.max(np.abs(tight.x - ref.x)) < 1e-6
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_screened_spline_qp_is_the_whole_problem_minimiser(seed):
+    """The corridor's kind of QP (a Hermite spline's value rows, four weights each, under an obstacle that
+    pushes the law off the straight line): the screened solve, which starts without the rows more than
+    2 cm slack at the straight line, has every row and gives the unscreened minimiser (tight tolerance)."""
+    from cobotplan.cart.spline import objective_band, unknown_count, value_rows
+
+    rng = np.random.default_rng(seed)
+    knots = np.linspace(0.0, 20.0, 41)
+    t = np.linspace(0.0, 20.0, 161)
+    lo = np.full(len(t), -1.0)
+    hi = np.full(len(t), 2.0)
+    centre, width = rng.uniform(6, 14), rng.uniform(2, 5)
+    wall = np.abs(t - centre) < width
+    hi[wall] = 0.3 - 0.2 * np.cos((t[wall] - centre) / width * np.pi / 2)  # the law must dip below it
+    n = unknown_count(knots)
+    x_fixed = np.zeros(n)
+    x_fixed[0], x_fixed[-2] = 0.5, 0.5 + rng.uniform(-0.2, 0.2)
+    qp = BandedQP(objective_band(knots, 0.5), (value_rows(knots, t, lo, hi),), np.array([0, n - 2]), x_fixed)
+    start = np.zeros(n)
+    start[0::2] = np.linspace(x_fixed[0], x_fixed[-2], len(knots))
+    start[1::2] = (x_fixed[-2] - x_fixed[0]) / 20.0
+    plain = solve_qp(qp, start, tol=1e-11)
+    screened = solve_qp(qp, start, tol=1e-11, screen=0.02)
+    assert plain.converged and screened.converged
+    values = qp.rows[0].apply(screened.x)
+    assert np.all(values <= hi + 1e-9) and np.all(values >= lo - 1e-9) and screened.max_violation <= 1e-9
+    assert np.any(values > hi - 1e-6)  # the wall binds: the screen had something to get right
+    assert np.max(np.abs(screened.x - plain.x)) < 1e-6
+
+
 @pytest.mark.parametrize("screen", (None, 1.0))
 def test_banded_qp_unconstrained_is_the_straight_line(screen):
     """Only the ends fixed, no binding rows: the minimiser of Σ Δx² (+ Σ Δ²x²) is linear (screened,

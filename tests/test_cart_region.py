@@ -63,6 +63,23 @@ def test_lambda_matches_eq6_roots():
                 assert math.hypot(x - lam, y) == pytest.approx(r, abs=1e-12)
 
 
+def test_region_for_another_radius_is_that_radius_region():
+    """A region re-derived for another radius (the corridor inflates the problem's) holds that
+    radius's eq. (6) roots at the same flange samples."""
+    rng = np.random.default_rng(3)
+    xy = np.column_stack([rng.uniform(-1, 1, 200), rng.uniform(-0.4, 0.4, 200)])
+    base = _region_of(xy[:, 0], xy[:, 1], 0.2)
+    for r in (0.05, 0.25, 0.39):
+        other = base.with_radius(r)
+        assert other.radius == r and other.times is base.times
+        for k, (x, y) in enumerate(xy):
+            roots = _quadratic_roots(x, y, r)
+            if abs(y) > r:
+                assert np.isnan(other.lower[k]) and np.isnan(other.upper[k])
+            elif abs(y) < r - 1e-6:
+                assert (other.lower[k], other.upper[k]) == pytest.approx(roots, abs=1e-9)
+
+
 def test_lambda_nan_exactly_outside_the_radius():
     r = 0.25
     y = np.array([-0.3, -0.2500001, -0.2499999, -0.1, 0.0, 0.1, 0.2499999, 0.2500001, 0.3, 1.0])

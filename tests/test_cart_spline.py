@@ -68,3 +68,26 @@ def test_control_points_bound_the_whole_piece():
     for i in range(len(knots) - 1):
         x = law.at(np.linspace(knots[i], knots[i + 1], 201))[0]
         assert points[i].min() - 1e-12 <= x.min() and x.max() <= points[i].max() + 1e-12
+
+
+def test_values_are_the_hermite_form_and_exact_at_the_knots():
+    """value(t) and at(t) are the cubic Hermite form x = H00 p_i + h H10 m_i + H01 p_(i+1) + h H11 m_(i+1)
+    (written out here), the knots' own values and slopes at the knots, the end pieces continued outside."""
+    rng = np.random.default_rng(11)
+    knots = np.cumsum(np.r_[0.0, rng.uniform(0.05, 0.5, 15)])
+    values, slopes = rng.normal(size=16), rng.normal(size=16)
+    spline = HermiteSpline(knots, values, slopes)
+    t = np.concatenate([rng.uniform(knots[0], knots[-1], 200), knots])
+    i = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, len(knots) - 2)
+    h = knots[i + 1] - knots[i]
+    u = (t - knots[i]) / h
+    want = ((2 * u**3 - 3 * u**2 + 1) * values[i] + h * (u**3 - 2 * u**2 + u) * slopes[i]
+            + (-2 * u**3 + 3 * u**2) * values[i + 1] + h * (u**3 - u**2) * slopes[i + 1])
+    rate = ((6 * u**2 - 6 * u) * values[i] + h * (3 * u**2 - 4 * u + 1) * slopes[i]
+            + (-6 * u**2 + 6 * u) * values[i + 1] + h * (3 * u**2 - 2 * u) * slopes[i + 1]) / h
+    x, v = spline.at(t)
+    assert np.allclose(x, want, atol=1e-12) and np.allclose(v, rate, atol=1e-10)
+    assert np.array_equal(spline.value(t), x)
+    assert np.array_equal(x[-len(knots):], values) and np.array_equal(v[-len(knots):], slopes)
+    outside = np.array([knots[0] - 0.1, knots[-1] + 0.1])  # clamped to the end pieces' ends
+    assert np.allclose(spline.value(outside), values[[0, -1]], atol=1e-12)

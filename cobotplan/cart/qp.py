@@ -12,6 +12,11 @@ law: its samples (rows of unit weight, differences for speed and acceleration), 
 values and slopes of a cubic Hermite spline (rows of four weights). Keep rows at unit
 scale (Δx ≤ v·dt rather than Δx/dt ≤ v) and the objective's gradients of order one: the
 stopping test is absolute.
+
+Most rows of a cart law never bind (the rail far from the law, a corridor wall the law
+keeps away from): :func:`solve` can leave the rows that are slack at the start out of a
+first solve and add back those its answer comes near (``screen``), which keeps the
+iterations on the rows that matter and the answer the whole problem's minimiser.
 """
 
 from __future__ import annotations
