@@ -226,13 +226,12 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
         nodes.append(per)
     reps = [[x for x, _ in per] for per in nodes]
     # turn inside each node, and across each transition, measured by ``angle``
-    inside = []
-    for s_i, (a, b) in enumerate(stretches):
-        row = []
-        for x in reps[s_i]:
-            ang = angle(np.arange(a, b + 1), x)
-            row.append(float(np.sum(_wrap(np.diff(ang)))))
-        inside.append(row)
+    pieces = [(a, b, x) for (a, b), per in zip(stretches, reps) for x in per]  # one call of ``angle`` for all
+    turned = _wrap(np.diff(angle(np.concatenate([np.arange(a, b + 1) for a, b, _ in pieces]),
+                                 np.concatenate([x for _, _, x in pieces]))))
+    starts = np.cumsum([0] + [b + 1 - a for a, b, _ in pieces])
+    sums = iter(float(np.sum(turned[s:e - 1])) for s, e in zip(starts[:-1], starts[1:]))
+    inside = [[next(sums) for _ in per] for per in reps]
     # -- dynamic programme over stretches: state (gap, whole turns relative to the first) -----
     best: list[dict[int, dict[int, _Entry]]] = [dict() for _ in stretches]
     best[0][start] = {0: (nodes[0][start][1], inside[0][start], None)}

@@ -31,9 +31,11 @@ def _basis(u: np.ndarray, order: int = 0) -> np.ndarray:
     """Hermite basis (H00, H10, H01, H11) or its ``order``-th derivative in u, shape (len(u), 4)."""
     u = np.asarray(u, dtype=float)
     if order == 0:
-        return np.column_stack([2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, u**3 - u**2])
+        u2, u3 = u**2, u**3
+        return np.column_stack([2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u, -2 * u3 + 3 * u2, u3 - u2])
     if order == 1:
-        return np.column_stack([6 * u**2 - 6 * u, 3 * u**2 - 4 * u + 1, -6 * u**2 + 6 * u, 3 * u**2 - 2 * u])
+        u2 = u**2
+        return np.column_stack([6 * u2 - 6 * u, 3 * u2 - 4 * u + 1, -6 * u2 + 6 * u, 3 * u2 - 2 * u])
     return np.column_stack([12 * u - 6, 6 * u - 4, -12 * u + 6, 6 * u - 2])
 
 
