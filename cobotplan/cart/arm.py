@@ -163,6 +163,11 @@ def elbow_thresholds(kin: URKinematics, angle: float) -> tuple[float, float]:
 # -- per-sample geometry ----------------------------------------------------------------
 
 
+#: ``samples`` value of :class:`ArmGeometry`'s evaluations for cart positions (P, M): the samples
+#: along the last axis (the layout the vectorised classifier works in).
+_ALONG = "along the last axis"
+
+
 @dataclass(frozen=True, eq=False)
 class ArmGeometry:
     """Per-sample data of one branch, in the arm's DH base frame, as functions of the cart.
@@ -210,6 +215,8 @@ class ArmGeometry:
         return 1.0 if (self.branch // 2) % 2 == 0 else -1.0
 
     def _take(self, values: np.ndarray, x: np.ndarray, samples) -> np.ndarray:
+        if samples is _ALONG:  # x (P, M): the samples along its last axis
+            return values
         if samples is not None:
             return values[np.asarray(samples, dtype=int)]
         if x.shape[:1] != (len(values),):
@@ -223,19 +230,12 @@ class ArmGeometry:
         """
         x = np.asarray(x, dtype=float)
         kin = self.kin
-        w = self.wrist_centre
         h = self.tool_axis
-        wx, wy, wz = (self._take(w[:, i], x, samples) for i in range(3))
+        r2, vx, c1, s1 = self._shoulder(x, samples, edge)
+        wz = self._take(self.wrist_centre[:, 2], x, samples)
         hx, hy, hz = (self._take(h[:, i], x, samples) for i in range(3))
-        ux, uy, uz = self.rail_direction
+        uz = self.rail_direction[2]
         with np.errstate(invalid="ignore", divide="ignore"):
-            px, py = wx - x * ux, wy - x * uy
-            r2 = px * px + py * py
-            r = np.sqrt(r2)
-            vx2 = (r - kin.d4) * (r + kin.d4)
-            vx = self.shoulder_sign * np.sqrt(np.maximum(vx2, 0.0) if edge else vx2)  # NaN inside the hole
-            c1 = (vx * px - kin.d4 * py) / r2
-            s1 = (vx * py + kin.d4 * px) / r2
             c5 = hx * s1 - hy * c1
             zx = hx * c1 + hy * s1
             s5 = np.sqrt(zx * zx + hz * hz)
@@ -244,6 +244,22 @@ class ArmGeometry:
             t = vx * hz - vy * zx
             d2 = a0 + 2.0 * kin.d5 * self.wrist_sign * t / s5
         return {"r2": r2, "vx": vx, "c1": c1, "s1": s1, "c5": c5, "s5": s5, "a0": a0, "t": t, "d2": d2}
+
+    def _shoulder(self, x: np.ndarray, samples, edge: bool) -> tuple[np.ndarray, ...]:
+        """(r², vx, cos q1, sin q1) at cart positions ``x`` [m] (:meth:`_state`'s first part)."""
+        kin = self.kin
+        w = self.wrist_centre
+        wx, wy = (self._take(w[:, i], x, samples) for i in range(2))
+        ux, uy = self.rail_direction[0], self.rail_direction[1]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            px, py = wx - x * ux, wy - x * uy
+            r2 = px * px + py * py
+            r = np.sqrt(r2)
+            vx2 = (r - kin.d4) * (r + kin.d4)
+            vx = self.shoulder_sign * np.sqrt(np.maximum(vx2, 0.0) if edge else vx2)  # NaN inside the hole
+            c1 = (vx * px - kin.d4 * py) / r2
+            s1 = (vx * py + kin.d4 * px) / r2
+        return r2, vx, c1, s1
 
     def _q1(self, x: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """q1 [rad] of the branch at cart positions ``x`` of samples ``rows`` (vx = 0 at the hole's edge)."""
@@ -260,8 +276,8 @@ class ArmGeometry:
     def shoulder_angle(self, x, samples=None) -> np.ndarray:
         """q1 [rad] of the branch, wrapped to (-pi, pi] (unwrap it along a path); inside the reach
         hole, where the branch has no solution, the value at the hole's edge (continuous)."""
-        st = self._state(x, samples, edge=True)
-        return wrap_angle(np.arctan2(st["s1"], st["c1"]))
+        _, _, c1, s1 = self._shoulder(np.asarray(x, dtype=float), samples, edge=True)
+        return wrap_angle(np.arctan2(s1, c1))
 
     def wrist_sine(self, x, samples=None) -> np.ndarray:
         """|sin q5| [-] of the branch (the same on both wrist branches)."""
@@ -541,37 +557,40 @@ def _classify(geom: ArmGeometry, x: np.ndarray, radius: float, wrist_cos: float 
     ``|D - |v|| <= d5`` already decides a comparison of D² with a threshold, D² is not computed.
     ``shoulder_only``: the reach hole alone (1 inside it, else 0).
     """
+    # computed on xᵀ (P, M), so that every operation runs along the samples
+    xt = np.ascontiguousarray(np.asarray(x, dtype=float).T)
     kin = geom.kin
     w, u = geom.wrist_centre, geom.rail_direction
     mu2 = u[0] ** 2 + u[1] ** 2
-    bq = (w[:, 0] * u[0] + w[:, 1] * u[1])[:, None]
-    cq = (w[:, 0] ** 2 + w[:, 1] ** 2)[:, None]
-    shoulder = mu2 * x * x - 2.0 * bq * x + cq < radius ** 2
+    bq = w[:, 0] * u[0] + w[:, 1] * u[1]
+    cq = w[:, 0] ** 2 + w[:, 1] ** 2
+    shoulder = mu2 * xt * xt - 2.0 * bq * xt + cq < radius ** 2
     if shoulder_only:
-        return shoulder.astype(np.int8)
-    centre, kappa = (v[:, None] for v in geom.reach_frame)
-    v = np.sqrt(np.maximum((x - centre) ** 2 + kappa, 0.0))
+        return np.ascontiguousarray(shoulder.astype(np.int8).T)
+    centre, kappa = geom.reach_frame
+    v = np.sqrt(np.maximum((xt - centre) ** 2 + kappa, 0.0))
     d2_lo, d2_hi = np.maximum(v - kin.d5, 0.0) ** 2, (v + kin.d5) ** 2  # bounds on D²
     thresholds = elbow_thresholds(kin, 0.0) + (() if bands is None else bands)
     open_ = [(d2_lo <= k) & (d2_hi >= k) for k in thresholds]  # the bounds do not decide
     need = ~shoulder & (np.logical_or.reduce(open_) if wrist_cos is None else True)
-    d2 = np.full(x.shape, np.nan)  # exact D² where needed (NaN compares False)
-    c5 = np.zeros(x.shape)
+    d2 = np.full(xt.shape, np.nan)  # exact D² where needed (NaN compares False)
+    c5 = np.zeros(xt.shape)
     if need.sum() > 0.5 * need.size:  # most points: all of them at once
-        st = geom._state(x)
+        st = geom._state(xt, _ALONG)
         d2, c5 = np.where(need, st["d2"], np.nan), st["c5"]
     elif need.any():
-        rows, _ = np.nonzero(need)
-        st = geom._state(x[need], rows)
+        _, rows = np.nonzero(need)
+        st = geom._state(xt[need], rows)
         d2[need], c5[need] = st["d2"], st["c5"]
     with np.errstate(invalid="ignore"):
         above = [(d2_lo > k) | (o & (d2 > k)) for k, o in zip(thresholds, open_)]  # D² > k
         below = [(d2_hi < k) | (o & (d2 < k)) for k, o in zip(thresholds, open_)]  # D² < k
         reach = ~shoulder & (above[0] | below[1] | (need & np.isnan(d2)))  # NaN: an exact wrist singularity
         free = ~shoulder & ~reach
-        band_w = free & (np.abs(c5) > wrist_cos) if wrist_cos is not None else np.zeros(x.shape, dtype=bool)
-        band_e = free & ~band_w & (above[2] | below[3]) if bands is not None else np.zeros(x.shape, dtype=bool)
-    return np.select([shoulder, reach, band_w, band_e], [1, 2, 3, 4], 0).astype(np.int8)
+        band_w = free & (np.abs(c5) > wrist_cos) if wrist_cos is not None else np.zeros(xt.shape, dtype=bool)
+        band_e = free & ~band_w & (above[2] | below[3]) if bands is not None else np.zeros(xt.shape, dtype=bool)
+    codes = np.select([shoulder, reach, band_w, band_e], [1, 2, 3, 4], 0).astype(np.int8)
+    return np.ascontiguousarray(codes.T)
 
 
 def _check_rail(rail) -> tuple[float, float]:
@@ -985,35 +1004,40 @@ def _pieces_to_intervals(points: np.ndarray, lo: float, hi: float, classify, cau
             if dup.any():
                 pts[:, 1:][dup] = np.nan
                 pts = np.sort(pts, axis=1)
-    count = np.count_nonzero(np.isfinite(pts), axis=1)
+    # the breakpoints and pieces as rows ((n + 1, M) for pieces), so that every step runs along the samples
+    pts = np.ascontiguousarray(pts.T)
+    count = np.count_nonzero(np.isfinite(pts), axis=0)
     n = int(count.max(initial=0))
-    pts = pts[:, :n]
-    j = np.arange(n + 1)[None, :]
-    last = j == count[:, None]
-    valid = j <= count[:, None]
-    left = np.concatenate([np.full((m, 1), lo), pts], axis=1)
-    right = np.where(last, hi, np.concatenate([pts, np.full((m, 1), hi)], axis=1))
+    pts = pts[:n]
+    j = np.arange(n + 1)[:, None]
+    last = j == count[None, :]
+    valid = j <= count[None, :]
+    left = np.empty((n + 1, m))
+    left[0], left[1:] = lo, pts
+    right = np.empty((n + 1, m))
+    right[:n], right[n] = pts, hi
+    right[last] = hi
     with np.errstate(invalid="ignore"):
         probe = 0.5 * (left + right)
         if not math.isfinite(lo) or not math.isfinite(hi):
             probe = np.where(np.isinf(left), np.where(np.isinf(right), 0.0, right - 1.0),
                              np.where(np.isinf(right), left + 1.0, probe))
-    code = np.where(valid, classify(np.where(valid, probe, 0.0)), 0)
+    code = np.where(valid, classify(np.where(valid, probe, 0.0).T).T, 0)
     # a sliver (e.g. between a wrist singularity and a root of D² - K next to it) takes its left
     # neighbour's cause, so that it neither makes an interval nor splits one
     sliver = valid & (right - left <= SLIVER)
-    sliver[:, 0] = False
-    for col in np.flatnonzero(sliver.any(axis=0)):
-        code[:, col] = np.where(sliver[:, col], code[:, col - 1], code[:, col])
+    sliver[0] = False
+    for col in np.flatnonzero(sliver.any(axis=1)):
+        code[col] = np.where(sliver[col], code[col - 1], code[col])
     prev = np.zeros_like(code)
-    prev[:, 1:] = code[:, :-1]
+    prev[1:] = code[:-1]
     nxt = np.zeros_like(code)
-    nxt[:, :-1] = code[:, 1:]
-    rs, cs = np.nonzero((code > 0) & (code != prev))  # run starts, row by row, left to right
-    re, ce = np.nonzero((code > 0) & (code != nxt))  # their ends, in the same order
-    kind = code[rs, cs]
-    lower = np.where(cs == 0, -math.inf, left[rs, cs])
-    upper = np.where(ce == count[re], math.inf, right[re, ce])
+    nxt[:-1] = code[1:]
+    rs, cs = np.nonzero(((code > 0) & (code != prev)).T)  # run starts, sample by sample, left to right
+    re, ce = np.nonzero(((code > 0) & (code != nxt)).T)  # their ends, in the same order
+    kind = code[cs, rs]
+    lower = np.where(cs == 0, -math.inf, left[cs, rs])
+    upper = np.where(ce == count[re], math.inf, right[ce, re])
     lowers, uppers, labels = [], [], []
     for cause in causes:
         sel = np.flatnonzero(kind == _CODES[cause])

@@ -32,7 +32,7 @@ from .obstacles import ArmObstacles, arm_obstacles, turn_measure, violated
 from .problem import CartLaw, CartProblem, SegmentLaw
 from .qp import BandedQP
 from .qp import solve as solve_qp
-from .region import Region, clearance_between, region
+from .region import Region, clearance_between
 from .spline import HermiteSpline, acceleration_rows, objective_band, speed_rows, unknown_count, value_rows
 
 #: Time constant τ [s] weighting acceleration against speed in the objective.
@@ -50,6 +50,9 @@ SOLVER_TOLERANCE = 1e-7
 REST_TIMINGS = ("quintic", "trapezoidal")
 #: Times the law is solved again with more clearance where the motion between samples dips.
 BETWEEN_ROUNDS = 4
+#: QP rows slacker than this [m] at the start are left out until the answer comes near them
+#: (:func:`.qp.solve`'s ``screen``: the answer is still the minimiser with every row).
+SCREEN_DISTANCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -160,7 +163,7 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0, full: bool = True
     # the cart's own speed between samples: its limit, else a generous bound by the flange's
     speed = vmax if vmax else max(step / dt, 0.05)
     radius = planning_radius(step, keep, speed, dt) + extra
-    reg = region(motion, problem.robot.axis_xy, radius, times)
+    reg = positions.with_radius(radius)
     arm = arm_obstacles(problem, j, times, full)
     if isinstance(arm, Finding):
         return arm
@@ -181,7 +184,7 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0, full: bool = True
             return Finding(motion.index, Reason.CART_LIMITS,
                            f"{Reason.CART_LIMITS}: getting round the admissible region by t = {times[k]:.3f} s needs "
                            f"a cart speed of {need:.4g} m/s, cart.max_velocity is {vmax:g} m/s", float(times[k]))
-    return Corridor(times, lo, hi, region(motion, problem.robot.axis_xy, keep, times), arm)
+    return Corridor(times, lo, hi, positions.with_radius(keep), arm)
 
 
 # -- the whole program: runs of segments and their spline ------------------------------------
@@ -240,7 +243,7 @@ def _run_law(problem: CartProblem, run: list[int], corridors: dict[int, Corridor
     z0 = np.empty(n)
     z0[0::2] = at_knots
     z0[1::2] = np.gradient(at_knots, knots)
-    result = solve_qp(qp, z0, tol=SOLVER_TOLERANCE)
+    result = solve_qp(qp, z0, tol=SOLVER_TOLERANCE, screen=SCREEN_DISTANCE)
     z = result.x
     if not (np.all(np.isfinite(z)) and result.max_violation <= FEASIBILITY_TOLERANCE):
         return None, result
@@ -301,18 +304,18 @@ def solve(problem: CartProblem) -> CartLaw:
                 continue
             for j in run:
                 c = corridors[j]
-                x = spline.at(c.times)[0]
+                x = spline.value(c.times)
                 if c.arm is not None and violated(c.arm, problem, x):
                     full[j] = again = True
                     continue
                 between = clearance_between(problem.motions[j], problem.robot.axis_xy, c.times, x,
-                                            lambda t, s=spline: s.at(t)[0], substeps=2)
+                                            spline.value, substeps=2)
                 keep = problem.segment(j).keep_radius
                 if float(between.min(initial=np.inf)) <= keep:
                     extra[j] += keep - float(between.min()) + 1e-6
                     dipped = True
                 m = problem.motions[j]
-                positions = spline.at(m.times)[0]
+                positions = spline.value(m.times)
                 positions[0], positions[-1] = m.q_start[0], m.q_end[0]
                 out[j] = SegmentLaw(m, positions, spline=spline)
         if not (dipped or again):

@@ -97,10 +97,16 @@ class Region:
 
     def fits_rail(self, blob: Blob, side: int, rail: tuple[float, float]) -> bool:
         """Whether the cart can pass ``blob`` on ``side`` without leaving the rail."""
-        span = blob.span
+        return self._fits(blob.span, side, rail)
+
+    def _fits(self, span: slice, side: int, rail: tuple[float, float]) -> bool:
         if side == BELOW:
             return bool(np.all(self.lower[span] > rail[0]))
         return bool(np.all(self.upper[span] < rail[1]))
+
+    def with_radius(self, radius: float) -> Region:
+        """The region of the same flange samples for cylinder radius ``radius`` [m]."""
+        return _region(radius, self.times, self.x_rel, self.y_rel)
 
     def azimuth_change(self, cart: np.ndarray) -> float:
         """Unwrapped change [rad] of the flange's azimuth about the axis along a cart law."""
@@ -110,11 +116,18 @@ class Region:
     def blobs(self, cart_start: float, cart_end: float) -> list[Blob]:
         """The blobs, each with its winding and any side the taught cart forces."""
         out = []
-        for first, last in self.runs():
+        for first, last, forced in self._spans(cart_start, cart_end):
             idx = slice(first, last + 1)
             lo, hi = self.lower[idx], self.upper[idx]
             pad = 1e-3 * self.radius
             turn = (self._span_change(hi + pad, first, last) - self._span_change(lo - pad, first, last))
+            out.append(Blob(first, last, int(round(turn / (2 * math.pi))), forced))
+        return out
+
+    def _spans(self, cart_start: float, cart_end: float) -> list[tuple[int, int, int | None]]:
+        """The blobs' sample runs (first, last) and the side the taught cart forces on each (or None)."""
+        out = []
+        for first, last in self.runs():
             forced = None
             if first == 0:
                 # the side of the flange the cart is on (also when an inflated radius
@@ -123,7 +136,7 @@ class Region:
             if last == len(self.times) - 1:
                 side = self.side(-1, cart_end)
                 forced = side if forced is None else forced  # conflict is the 'crossing' verdict
-            out.append(Blob(first, last, int(round(turn / (2 * math.pi))), forced))
+            out.append((first, last, forced))
         return out
 
     def _span_change(self, cart: np.ndarray, first: int, last: int) -> float:
@@ -172,8 +185,10 @@ def region(motion: SegmentMotion, axis_xy: np.ndarray, radius: float, times: np.
     else:
         positions = motion.pose_at(times)[0] if motion.tcp is not None else motion.position_at(times)
         positions[times == motion.t0], positions[times == motion.t1] = motion.positions[0], motion.positions[-1]
-    x_rel = positions[:, 0] - axis_xy[0]
-    y_rel = positions[:, 1] - axis_xy[1]
+    return _region(radius, times, positions[:, 0] - axis_xy[0], positions[:, 1] - axis_xy[1])
+
+
+def _region(radius: float, times: np.ndarray, x_rel: np.ndarray, y_rel: np.ndarray) -> Region:
     disc = radius**2 - y_rel**2
     half = np.sqrt(np.where(disc > 0.0, disc, np.nan))
     return Region(float(radius), times, x_rel - half, x_rel + half, x_rel, y_rel)
@@ -208,7 +223,7 @@ def clearance_between(motion: SegmentMotion, axis_xy: np.ndarray, times: np.ndar
     sub = max(2, min(substeps, DENSE_POINTS // n)) // 2 * 2  # even: the interval's midpoint is a point
     frac = np.arange(sub * n + 1) / sub
     t = np.interp(frac, np.arange(n + 1), times)
-    p = motion.position_at(t)[:, :2]
+    p = motion.position_at(t)
     if cart_at is not None:
         x = cart_at(t)
     else:
@@ -216,16 +231,22 @@ def clearance_between(motion: SegmentMotion, axis_xy: np.ndarray, times: np.ndar
         grid = np.arange(n + 1)
         x = np.interp(frac, grid, cart) if cart.ndim == 1 else \
             np.column_stack([np.interp(frac, grid, c) for c in cart.T])
-    rel = p - np.asarray(axis_xy, dtype=float)
+    # the flange relative to the axis, one contiguous array per coordinate
+    px, py = np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
+    axis = np.asarray(axis_xy, dtype=float)
+    rx, ry = px - axis[0], py - axis[1]
     if np.ndim(x) == 1:
-        rel[:, 0] -= x
+        rx -= x
     else:
-        rel -= x
-    d = np.hypot(rel[:, 0], rel[:, 1])
-    chord = np.linalg.norm(np.diff(rel, axis=0), axis=1)
+        rx -= x[:, 0]
+        ry -= x[:, 1]
+    d = np.hypot(rx, ry)
+    dx, dy = np.diff(rx), np.diff(ry)
+    chord = np.sqrt(dx * dx + dy * dy)
     near = np.minimum(d[:-1], d[1:])
-    ends = p[::sub]
-    bow = np.linalg.norm(p[sub // 2::sub] - 0.5 * (ends[1:] + ends[:-1]), axis=1)
+    ex, ey = px[::sub], py[::sub]
+    bx, by = px[sub // 2::sub] - 0.5 * (ex[1:] + ex[:-1]), py[sub // 2::sub] - 0.5 * (ey[1:] + ey[:-1])
+    bow = np.sqrt(bx * bx + by * by)
     bound = np.sqrt(np.maximum(near**2 - 0.25 * chord**2, 0.0)).reshape(n, sub).min(axis=1)
     return bound - 2.0 * bow / sub**2
 
@@ -267,13 +288,13 @@ def assess(reg: Region, cart_start: float, cart_end: float, rail: tuple[float, f
                            f"{Reason.CROSSING}: the region spans the whole segment and the cart starts "
                            f"{SIDE_NAMES[side0]} it and ends {SIDE_NAMES[side1]} it")
     lo, hi = rail
-    for blob in reg.blobs(cart_start, cart_end):
-        sides = (blob.forced,) if blob.forced is not None else (BELOW, ABOVE)
-        if not any(reg.fits_rail(blob, s, rail) for s in sides):
-            first, last, span = blob.first, blob.last, blob.span
+    for first, last, forced in reg._spans(cart_start, cart_end):  # the blobs (their windings are not needed)
+        span = slice(first, last + 1)
+        sides = (forced,) if forced is not None else (BELOW, ABOVE)
+        if not any(reg._fits(span, s, rail) for s in sides):
             k = first + int(np.argmax((reg.lower[span] <= lo) | (reg.upper[span] >= hi)))
-            which = ("on both sides" if blob.forced is None
-                     else f"on the side the taught cart positions impose ({SIDE_NAMES[blob.forced]})")
+            which = ("on both sides" if forced is None
+                     else f"on the side the taught cart positions impose ({SIDE_NAMES[forced]})")
             return Finding(segment, Reason.RAIL,
                            f"{Reason.RAIL}: between t = {t[first]:.3f} s and {t[last]:.3f} s the region blocks "
                            f"the rail [{lo:g}, {hi:g}] m {which} (at t = {t[k]:.3f} s it spans "
