@@ -23,7 +23,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cache, cached_property
-from pathlib import Path
 
 import numpy as np
 
@@ -182,28 +181,13 @@ def _lapack():
     compiled LAPACK wrapper is loaded on its own instead, which costs a few milliseconds;
     should scipy ever lay its files out otherwise, the public import is used.
     """
-    import importlib.machinery
-    import importlib.util
-    import sys
+    from ..linalg import scipy_compiled
 
-    name = "scipy.linalg._flapack"
-    module = sys.modules.get(name)
+    module = scipy_compiled("linalg", "_flapack")
     if module is None:
-        try:
-            import scipy
+        from scipy.linalg import lapack
 
-            folder = Path(scipy.__file__).parent / "linalg"
-            path = next(folder / f"_flapack{suffix}" for suffix in importlib.machinery.EXTENSION_SUFFIXES
-                        if (folder / f"_flapack{suffix}").is_file())
-            loader = importlib.machinery.ExtensionFileLoader(name, str(path))
-            spec = importlib.util.spec_from_file_location(name, path, loader=loader)
-            assert spec is not None  # None only when no loader is given or found
-            module = importlib.util.module_from_spec(spec)
-            loader.exec_module(module)
-        except (ImportError, StopIteration, OSError):
-            from scipy.linalg import lapack
-
-            module = lapack
+        return lapack.dpbtrf, lapack.dpbtrs
     return module.dpbtrf, module.dpbtrs
 
 
@@ -227,8 +211,10 @@ class _Block:
         self.rows, self.lower, self.upper = rows, lower, upper
         size = len(rows.first)
         # one side held on every row: the stack's part is the rows themselves, nothing to gather
-        self.only = None if lower is None else ("upper" if len(upper) == size and not len(lower) else
-                                                "lower" if len(lower) == size and not len(upper) else None)
+        self.only = None
+        if lower is not None and upper is not None:
+            self.only = ("upper" if len(upper) == size and not len(lower) else
+                         "lower" if len(lower) == size and not len(upper) else None)
         width = rows.width
         self.weights = np.ascontiguousarray(rows.weights.T)  # (width, rows): one contiguous column per term
         self.columns = [rows.first + k for k in range(width)]
