@@ -15,9 +15,9 @@ import numpy as np
 import pinocchio as pin
 
 from .robot import Robot
-from .robot.model import base_targets
+from .robot.model import BaseTargets, base_targets
 
-__all__ = ["IKResult", "base_targets", "clik", "joint_rates", "solve"]
+__all__ = ["BaseTargets", "IKResult", "base_targets", "clik", "joint_rates", "solve"]
 
 #: Pose error [m, rad] (norm of the SE(3) log) at which CLIK stops refining a sample.
 CLIK_TOLERANCE = 1e-10
@@ -43,8 +43,6 @@ class IKResult:
         damped_samples: Samples solved with damping (near a singularity).
         seconds: Wall time [s].
         method: ``clik``, ``analytic``, or ``analytic+clik`` (closed form, CLIK across poses it cannot reach).
-        flange: The flange poses of the rows in the arm's base (N, 4, 4) [m], when the solver
-            computed them to check its rows (the closed form does), else None.
     """
 
     joints: np.ndarray
@@ -53,12 +51,12 @@ class IKResult:
     damped_samples: int
     seconds: float
     method: str
-    flange: np.ndarray | None = None
 
 
-def clik(robot: Robot, targets: np.ndarray, q_start: np.ndarray, max_iterations: int = 30) -> IKResult:
+def clik(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, max_iterations: int = 30) -> IKResult:
     """Track base-frame flange targets (N, 4, 4) from the taught arm joints ``q_start`` [rad]."""
     started = time.perf_counter()
+    targets = targets[:] if isinstance(targets, BaseTargets) else targets
     m, d, fid = robot.model, robot.data, robot.flange_id
     local = pin.ReferenceFrame.LOCAL
     n = len(targets)
@@ -109,7 +107,7 @@ ANALYTIC_CHUNK = 50_000
 ANALYTIC_POSE_TOLERANCE = 1e-9
 
 
-def solve(robot: Robot, targets: np.ndarray, q_start: np.ndarray) -> IKResult:
+def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray) -> IKResult:
     """Arm joints along base-frame targets: closed form for UR arms wherever it reaches, else CLIK.
 
     The closed-form tracker (about 20x faster) is used when the arm fits the UR
@@ -120,7 +118,8 @@ def solve(robot: Robot, targets: np.ndarray, q_start: np.ndarray) -> IKResult:
     nearest of its solutions to CLIK's row there). Any other doubt (a large step, a pose
     error) sends the rest of the segment to :func:`clik`. Long segments are tracked in
     chunks of :data:`ANALYTIC_CHUNK` poses (each starting at the previous chunk's last
-    row), which bounds the memory of the 8-branch solutions.
+    row), which bounds the memory of the 8-branch solutions; ``targets`` may be a
+    :class:`BaseTargets`, whose poses are then made a chunk at a time too.
     """
     analytic = robot.analytic
     if analytic is None:
@@ -131,25 +130,23 @@ def solve(robot: Robot, targets: np.ndarray, q_start: np.ndarray) -> IKResult:
     n = len(targets)
     q = np.empty((n, 6))
     q[0] = q_start
-    flange = np.empty((n, 4, 4))
-    flange[0] = analytic.forward(q[:1])[0]
     worst, iterations, damped, crossed, crossings = 0.0, 0, 0, False, 0
     k = 0  # last row filled
     while k < n - 1:
         b = min(n, k + ANALYTIC_CHUNK + 1)
-        part, _ = analytic.track(targets[k:b], q[k])
+        poses = targets[k:b]
+        part, _ = analytic.track(poses, q[k])
         filled = np.isfinite(part).all(axis=1)
         good = len(part) if filled.all() else int(np.argmin(filled))  # rows part[:good] reached
         trusted = good >= 1 and (crossed or np.allclose(part[0], q[k], atol=1e-9))
         if trusted and good > 1:
             rows = part[:good]
-            fl = analytic.forward(rows)
-            dp, dr = pose_errors(fl, targets[k:k + good])
+            dp, dr = pose_errors(analytic.forward(rows), poses[:good])
             jumps = np.max(np.abs(np.diff(rows, axis=0)))
             trusted = jumps <= ANALYTIC_MAX_STEP and max(float(dp.max()), float(dr.max())) <= ANALYTIC_POSE_TOLERANCE
             if trusted:
                 worst = max(worst, float(dp.max()), float(dr.max()))
-                q[k:k + good], flange[k:k + good] = rows, fl
+                q[k:k + good] = rows
         if trusted:
             crossed = False
             k += good - 1
@@ -164,13 +161,12 @@ def solve(robot: Robot, targets: np.ndarray, q_start: np.ndarray) -> IKResult:
             last = n - 1
         stretch = clik(robot, targets[k:last + 1], q[k])
         q[k:last + 1] = stretch.joints
-        flange[k:last + 1] = analytic.forward(stretch.joints)
         worst = max(worst, stretch.max_pose_error)
         iterations += stretch.iterations
         damped += stretch.damped_samples
         k, crossed, crossings = last, True, crossings + 1
     method = "analytic+clik" if crossings else "analytic"
-    return IKResult(q, worst, iterations, damped, time.perf_counter() - started, method, flange)
+    return IKResult(q, worst, iterations, damped, time.perf_counter() - started, method)
 
 
 def joint_rates(robot: Robot, arm: np.ndarray, rotations: np.ndarray, linear_world: np.ndarray,

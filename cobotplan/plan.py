@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -23,7 +23,7 @@ from .bounds import WAYPOINT_TOLERANCE
 from .cart import CartProblem, Guess, SegmentLaw, SegmentProblem, solve
 from .errors import InputError, InputProblem
 from .findings import Finding, Reason, first_reason
-from .ik import IKResult, base_targets, joint_rates
+from .ik import BaseTargets, IKResult, base_targets, joint_rates
 from .ik import solve as solve_ik
 from .motion import DegenerateArc, SegmentMotion, reversed_half_turn, segment_motion
 from .program import METHODS, Program
@@ -69,7 +69,11 @@ class Trajectory:
 
 def join_segments(rows: list[tuple[np.ndarray, np.ndarray]], joint_names: tuple[str, ...],
                   cart_names: tuple[str, ...] = ("cart",)) -> Trajectory:
-    """Concatenate per-segment (times, joints) arrays, sharing each waypoint row once."""
+    """Concatenate per-segment (times, joints) arrays, sharing each waypoint row once (one segment's
+    arrays are taken as they are)."""
+    if len(rows) == 1:  # one segment: its own arrays
+        t, q = rows[0]
+        return Trajectory(t, q, joint_names, (0, len(t) - 1), cart_names)
     times, joints, marks = [rows[0][0][:1]], [rows[0][1][:1]], [0]
     for t, q in rows:
         times.append(t[1:])
@@ -284,18 +288,17 @@ def _segment_rows(program: Program, robot: Robot, problem: CartProblem, law, j: 
         ik = IKResult(found.arm, found.arm_error, 0, 0, 0.0, law.method)
         residual = math.nan
     else:
-        ik = solve_ik(robot, base_targets(robot, motion.positions, motion.rotations, found.positions),
+        ik = solve_ik(robot, BaseTargets(robot, motion.positions, motion.rotations, found.positions),
                       motion.arm_start)
         residual = ik.max_pose_error
     steps(f"segment {motion.index}: measuring")
     joints = np.column_stack([found.positions, ik.joints])
+    ik = replace(ik, joints=joints[:, motion.axes:])  # the IK's joints are the rows' arm columns
     if float(np.max(np.abs(joints[-1] - motion.q_end))) <= WAYPOINT_TOLERANCE:
         joints[-1] = motion.q_end  # the row at the waypoint is the taught configuration
-        if ik.flange is not None:
-            ik.flange[-1] = robot.analytic.forward(motion.arm_end[None])[0]
     m = measure(robot, motion, motion.times, joints, residual, previous,
                 cart_at=lambda t, law=found: law.at(t)[0], rest=(j == 0, j == len(problem.motions) - 1),
-                flange=ik.flange, bands=(problem.wrist, problem.elbow))
+                bands=(problem.wrist, problem.elbow))
     findings_ = findings(m, Bounds.of(program), robot, motion, law.method)
     steps(f"segment {motion.index + 1}: inverse kinematics" if j + 1 < len(problem.motions) else "planned")
     return SegmentPlan(motion, segment, found, ik, joints, m, tuple(findings_), time.perf_counter() - started)

@@ -27,7 +27,7 @@ from .bounds import (
     SPEED_SLACK,
     WAYPOINT_TOLERANCE,
 )
-from .cart.region import clearance_between
+from .cart.region import clearance_between, dense_substeps
 from .findings import Finding, Reason
 from .motion import SegmentMotion
 from .program import Program
@@ -176,23 +176,27 @@ class Measurement:
         return np.abs(self.speeds[:, self.axes:]) / self.speed_limit
 
     @property
+    def joint_speed_ratios(self) -> np.ndarray:
+        """Per arm joint, its largest speed over its limit (6,) (the column maxima of :attr:`speed_ratio`)."""
+        return _largest_magnitudes(self.speeds[:, self.axes:]) / self.speed_limit
+
+    @property
     def max_joint_speed_ratio(self) -> float:
-        return float(self.speed_ratio.max(initial=0.0))
+        return float(self.joint_speed_ratios.max(initial=0.0))
 
     @property
     def fastest_joint(self) -> str:
-        ratio = self.speed_ratio
-        return self.joint_names[int(np.argmax(ratio.max(axis=0)))] if len(ratio) else self.joint_names[0]
+        return self.joint_names[int(np.argmax(self.joint_speed_ratios))] if len(self.speeds) else self.joint_names[0]
 
     @property
     def cart_speeds(self) -> np.ndarray:
         """Per axis, its largest speed between rows [m/s] (axes,)."""
-        return np.abs(self.speeds[:, :self.axes]).max(axis=0, initial=0.0)
+        return _largest_magnitudes(self.speeds[:, :self.axes])
 
     @property
     def cart_accelerations(self) -> np.ndarray:
         """Per axis, its largest acceleration at the rows [m/s²] (axes,)."""
-        return np.abs(self.accelerations[:, :self.axes]).max(axis=0, initial=0.0)
+        return _largest_magnitudes(self.accelerations[:, :self.axes])
 
     @property
     def max_cart_speed(self) -> float:
@@ -209,6 +213,13 @@ class Measurement:
         """The length of the cart's path through its rows [m] (Σ|Δq0| on one axis)."""
         steps = np.diff(self.rows[:, :self.axes], axis=0)
         return float(np.abs(steps[:, 0]).sum() if self.axes == 1 else np.hypot(*steps.T).sum())
+
+
+def _largest_magnitudes(columns: np.ndarray) -> np.ndarray:
+    """max |x| of each column of ``columns`` (n, k) (0 without rows), as max(max x, -min x): no (n, k) temporary."""
+    if len(columns) == 0:
+        return np.zeros(columns.shape[1])
+    return np.maximum(columns.max(axis=0), -columns.min(axis=0))
 
 
 def cart_columns(rows: np.ndarray) -> np.ndarray:
@@ -244,19 +255,36 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
     """
     times = np.asarray(times, dtype=float)
     rows = np.asarray(rows, dtype=float)
-    poses = robot.flange_poses_world(rows, flange)
-    world, rotations = poses[:, :3, 3], poses[:, :3, :3]
-    # the taught path and timing are the TCP's
-    tool = world if motion.tcp is None else world + np.einsum("nij,j->ni", rotations, motion.tcp[:3, 3])
+    n = len(rows)
     cart = cart_columns(rows)
-    clearance = robot.clearance(world, cart)
-    if times is motion.times:  # the planner's own grid: the motion law's samples
-        law_positions, law_rotations = motion.positions, motion.rotations
-    else:
-        law_positions, law_rotations = motion.pose_at(times)
+    # the figures of each row, from its forward kinematics, MEASURE_CHUNK rows at a time
+    clearance, path_error, timing_error, orientation_error = (np.empty(n) for _ in range(4))
+    ur = robot.analytic is not None
+    values, gap, arm_lost = (np.empty((n, 2)), np.empty(n), np.empty(n, bool)) if ur else (None, None, None)
+    own_grid = times is motion.times  # the planner's own grid: the motion law's samples
+    for a in range(0, n, MEASURE_CHUNK):
+        b = min(n, a + MEASURE_CHUNK)
+        part = slice(a, b)
+        poses = robot.flange_poses_world(rows[part], None if flange is None else flange[part])
+        world, rotations = poses[:, :3, 3], poses[:, :3, :3]
+        # the taught path and timing are the TCP's
+        tool = world if motion.tcp is None else world + np.einsum("nij,j->ni", rotations, motion.tcp[:3, 3])
+        clearance[part] = robot.clearance(world, cart[part])
+        if own_grid:
+            law_positions, law_rotations = motion.positions[part], motion.rotations[part]
+        else:
+            law_positions, law_rotations = motion.pose_at(times[part])
+        difference = (rotations - law_rotations).reshape(b - a, 9)
+        chord = np.sqrt(np.einsum("ni,ni->n", difference, difference)) / (2.0 * np.sqrt(2.0))
+        orientation_error[part] = 2.0 * np.arcsin(np.minimum(chord, 1.0))
+        path_error[part] = motion.primitive.distance(tool)
+        timing_error[part] = np.linalg.norm(tool - _tcp_law(motion, times[part], law_positions), axis=1)
+        if ur:
+            values[part], gap[part], arm_lost[part] = arm_at_rows(robot, motion, poses, rows[part])
+        del poses, world, rotations, tool, difference
     # Row intervals: the segment's own, and the one from the row before it when that one
     # straddles the segment's start waypoint (a waypoint between two rows of a rate grid).
-    between = clearance_between(motion, robot.axis_xy, times, cart, cart_at)
+    between = _clearance_between(motion, robot.axis_xy, times, cart, cart_at)
     i_times, i_rows = times, rows
     if previous is not None and len(times) and times[0] > motion.t0:
         (t_prev, q_prev), t0 = previous, motion.t0
@@ -271,29 +299,11 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
         chord = np.hypot(*(p_wp - p_prev))  # the previous segment's piece, taken straight
         between = np.concatenate(([min(math.sqrt(max(near**2 - 0.25 * chord**2, 0.0)), before[0])], between))
         i_times, i_rows = np.concatenate(([t_prev], times)), np.vstack([q_prev, rows])
-    speeds = np.diff(i_rows, axis=0) / np.diff(i_times)[:, None]
-    acc_t, acc_q = times, rows
-    if previous is not None:
-        acc_t = np.concatenate(([previous[0]], times))
-        acc_q = np.vstack([previous[1], rows])
-    if len(times) > 1 and rest[0]:
-        acc_t = np.concatenate(([2.0 * times[0] - times[1]], acc_t))
-        acc_q = np.vstack([rows[:1], acc_q])
-    if len(times) > 1 and rest[1]:
-        acc_t = np.concatenate((acc_t, [2.0 * times[-1] - times[-2]]))
-        acc_q = np.vstack([acc_q, rows[-1:]])
-    if len(acc_t) > 2:
-        v = np.diff(acc_q, axis=0) / np.diff(acc_t)[:, None]
-        accelerations = np.diff(v, axis=0) / (0.5 * (acc_t[2:] - acc_t[:-2]))[:, None]
-        acceleration_times = acc_t[1:-1]
-    else:
-        accelerations, acceleration_times = np.zeros((0, rows.shape[1])), np.zeros(0)
-    difference = (rotations - law_rotations).reshape(len(rows), 9)
-    chord = np.sqrt(np.einsum("ni,ni->n", difference, difference)) / (2.0 * np.sqrt(2.0))
-    del difference
-    arm_between = arm_lost = None
-    if robot.analytic is not None:
-        values, gap, arm_lost = arm_at_rows(robot, motion, poses, rows)
+    speeds = np.diff(i_rows, axis=0)
+    speeds /= np.diff(i_times)[:, None]
+    accelerations, acceleration_times = _accelerations(times, rows, speeds, len(i_rows) > len(rows), previous, rest)
+    arm_between = None
+    if ur:
         if not ik_residual <= IK_RESIDUAL_TOLERANCE:  # rows off the motion law: ask at the law's own poses
             arm_lost = _taught_branch(robot, motion, times, cart)[1]
         if len(i_rows) > len(rows):  # the previous segment's row
@@ -307,15 +317,70 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
     return Measurement(
         segment=motion.index, joint_names=robot.joint_names, times=times, rows=rows,
         clearance=clearance, clearance_between=between, between_times=i_times,
-        path_error=motion.primitive.distance(tool),
-        timing_error=np.linalg.norm(tool - _tcp_law(motion, times, law_positions), axis=1),
-        orientation_error=2.0 * np.arcsin(np.minimum(chord, 1.0)),
+        path_error=path_error, timing_error=timing_error, orientation_error=orientation_error,
         speeds=speeds, accelerations=accelerations, acceleration_times=acceleration_times,
         start_error=None if start is None else np.abs(start - motion.q_start),
         end_error=None if end is None else np.abs(end - motion.q_end),
         ik_residual=float(ik_residual), speed_limit=robot.velocity_limit, arm_between=arm_between,
         arm_lost=arm_lost,
     )
+
+
+#: Rows whose figures :func:`measure` computes at a time (bounds the pose stacks held in memory).
+MEASURE_CHUNK = 1 << 16
+
+
+def _clearance_between(motion: SegmentMotion, axis_xy: np.ndarray, times: np.ndarray, cart: np.ndarray,
+                       cart_at) -> np.ndarray:
+    """:func:`~cobotplan.cart.region.clearance_between` of every row interval, :data:`MEASURE_CHUNK`
+    intervals at a time with the sub-intervals of the whole (the same bounds, less memory)."""
+    n = len(times) - 1
+    if n <= MEASURE_CHUNK:
+        return clearance_between(motion, axis_xy, times, cart, cart_at)
+    sub = dense_substeps(n)
+    return np.concatenate([clearance_between(motion, axis_xy, times[a:a + MEASURE_CHUNK + 1],
+                                             cart[a:a + MEASURE_CHUNK + 1], cart_at, sub)
+                           for a in range(0, n, MEASURE_CHUNK)])
+
+
+def _accelerations(times: np.ndarray, rows: np.ndarray, speeds: np.ndarray, straddles: bool,
+                   previous: tuple[float, np.ndarray] | None, rest: tuple[bool, bool]
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Signed accelerations at the rows with a neighbour on both sides, and their times: the
+    rows' own, with the row before the segment (``previous``) and the rests of ``rest`` (a row
+    one interval before the first or after the last with the same configuration) as neighbours.
+
+    ``speeds`` are the rows' interval speeds, preceded by that from ``previous`` when
+    ``straddles`` (:func:`measure`'s): the rows' own differences are not taken twice."""
+    front: list[tuple[float, np.ndarray]] = []  # (time, row) before the rows, in order
+    back: list[tuple[float, np.ndarray]] = []
+    if previous is not None:
+        front.append((float(previous[0]), np.asarray(previous[1], dtype=float)))
+    if len(times) > 1 and rest[0]:  # from rest: the same row one interval before
+        front.insert(0, (2.0 * times[0] - times[1], rows[0]))
+    if len(times) > 1 and rest[1]:  # to rest: the same row one interval after
+        back.append((2.0 * times[-1] - times[-2], rows[-1]))
+    acc_t = np.concatenate(([t for t, _ in front], times, [t for t, _ in back]))
+    if len(acc_t) <= 2:
+        return np.zeros((0, rows.shape[1])), np.zeros(0)
+    own = speeds[1:] if straddles else speeds  # velocity between the rows
+    head = tail = own[:0]  # ... and from the rows before them, to the rows after them
+    if front:
+        head_t = np.array([*(t for t, _ in front), times[0]])
+        head = np.diff(np.vstack([*(q for _, q in front), rows[:1]]), axis=0) / np.diff(head_t)[:, None]
+    if back:
+        tail_t = np.array([times[-1], *(t for t, _ in back)])
+        tail = np.diff(np.vstack([rows[-1:], *(q for _, q in back)]), axis=0) / np.diff(tail_t)[:, None]
+    if len(own) == 0:
+        out = np.diff(np.concatenate([head, tail]), axis=0)
+    else:  # the differences of [head, own, tail], without joining them
+        out = np.empty((len(head) + len(own) + len(tail) - 1, rows.shape[1]))
+        h, m = len(head), len(own)
+        np.subtract(own[1:], own[:-1], out=out[h:h + m - 1])
+        out[:h] = np.diff(np.concatenate([head, own[:1]]), axis=0)
+        out[h + m - 1:] = np.diff(np.concatenate([own[-1:], tail]), axis=0)
+    out /= (0.5 * (acc_t[2:] - acc_t[:-2]))[:, None]
+    return out, acc_t[1:-1]
 
 
 #: Points per row interval at which the arm's reach and bands are checked between rows.

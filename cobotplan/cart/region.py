@@ -186,6 +186,13 @@ DENSE_SUBSTEPS = 8
 DENSE_POINTS = 500_000
 
 
+def dense_substeps(n: int, substeps: int = DENSE_SUBSTEPS) -> int:
+    """Sub-intervals per row interval of :func:`clearance_between` on ``n`` row intervals: ``substeps``,
+    fewer past :data:`DENSE_POINTS` points, at least two and even (the interval's midpoint is a point).
+    Passed as ``substeps`` for a part of those intervals, it gives the part the same sub-intervals."""
+    return max(2, min(substeps, DENSE_POINTS // n)) // 2 * 2
+
+
 def clearance_between(motion: SegmentMotion, axis_xy: np.ndarray, times: np.ndarray, cart: np.ndarray,
                       cart_at=None, substeps: int = DENSE_SUBSTEPS) -> np.ndarray:
     """Per row interval, a lower bound [m] on the flange's distance from joint 1's axis between rows.
@@ -205,7 +212,7 @@ def clearance_between(motion: SegmentMotion, axis_xy: np.ndarray, times: np.ndar
     n = len(times) - 1
     if n < 1:
         return np.zeros(0)
-    sub = max(2, min(substeps, DENSE_POINTS // n)) // 2 * 2  # even: the interval's midpoint is a point
+    sub = dense_substeps(n, substeps)
     frac = np.arange(sub * n + 1) / sub
     t = np.interp(frac, np.arange(n + 1), times)
     p = motion.position_at(t)[:, :2]

@@ -88,8 +88,130 @@ def csv_chunks(traj: Trajectory, velocities: bool | np.ndarray = False, units: s
 def format_rows(table: np.ndarray) -> str:
     """CSV lines of a table (N, columns) of numbers, each written with :data:`NUMBER` (-0.0 as 0)."""
     table = np.asarray(table, dtype=float) + 0.0  # + 0.0: -0.0 is written 0
-    line = ",".join([NUMBER] * table.shape[1]) + "\n"
-    return (line * len(table)) % tuple(table.ravel().tolist())
+    if table.size == 0:
+        return "\n" * len(table)
+    seps = np.full(table.shape[1], ord(","), np.uint8)
+    seps[-1] = ord("\n")
+    return _format_g12(table.ravel(), np.tile(seps, len(table))).decode("ascii")
+
+
+def _format_percent(values: np.ndarray, seps: np.ndarray) -> bytes:
+    """Each value written with :data:`NUMBER` by Python, followed by its separator byte."""
+    parts = [NUMBER % v + chr(c) for v, c in zip(values.tolist(), seps.tolist())]
+    return "".join(parts).encode("ascii")
+
+
+#: Significant digits of :data:`NUMBER`, which :func:`_format_g12` writes without Python's formatting.
+_DIGITS = 12
+#: Decimal exponents E (of the leading digit) it formats itself: 10^(11 - E) or 10^(E - 11) is an
+#: exact double there, so the value scaled to 12 integer digits is off by at most half an ulp.
+_EXPONENTS = (-11, 33)
+#: A scaled value this close to a half [units of the 12th digit] goes to Python (more than the
+#: scaling's error: its rounding is then unambiguous); exact ties are among them.
+_HALF_MARGIN = 2.0 ** -11
+_POW10 = 10.0 ** np.arange(23)
+#: Marks a value written by Python in the vectorised text.
+_MARK = 1
+#: The ASCII digits of 0..9999, four each, and their trailing zeros (four for 0).
+_GROUP_TEXT = (np.arange(10_000)[:, None] // np.array([1000, 100, 10, 1]) % 10 + ord("0")).astype(np.uint8)
+_GROUP_ZEROS = sum((np.arange(10_000) % 10**k == 0).astype(np.int8) for k in range(1, 5))
+_COLUMN = np.arange(_DIGITS + 1)
+
+
+def _format_g12(values: np.ndarray, seps: np.ndarray) -> bytes:
+    """``NUMBER % v`` (``%.12g``) of every value (finite, -0.0 already 0) followed by its separator
+    byte ``seps``, as ASCII: vectorised, character columns that are filled or left empty.
+
+    Each value is scaled to 12 integer digits D and a decimal exponent E; %g then writes fixed
+    notation for -4 <= E < 12, else d.ddde+XX, with trailing zeros (and a bare point) removed.
+    Values outside :data:`_EXPONENTS`, not finite, or whose rounding to 12 digits is within
+    :data:`_HALF_MARGIN` of a tie are written by Python."""
+    if NUMBER != "%.12g":  # the columns below are %.12g's
+        return _format_percent(values, seps)
+    a = np.abs(values)
+    n = len(a)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.floor(np.log10(a))
+    zero = a == 0.0
+    fast = np.isfinite(e) & (e >= _EXPONENTS[0]) & (e <= _EXPONENTS[1])
+    e = np.where(fast, e, 0.0).astype(np.int64)
+    d = np.zeros(n, np.int64)
+    todo = np.flatnonzero(fast)
+    for _ in range(3):  # log10's exponent is off by one at most
+        if not todo.size:
+            break
+        up = 11 - e[todo]
+        with np.errstate(over="ignore"):
+            y = np.where(up >= 0, a[todo] * _POW10[np.clip(up, 0, 22)], a[todo] / _POW10[np.clip(-up, 0, 22)])
+        r = np.rint(y)
+        below, above = y < 1e11, r > 1e12  # E one too large, one too small
+        carry = r == 1e12  # rounds up to the next power of ten
+        r[carry] = 1e11
+        e[todo[carry]] += 1
+        d[todo] = r.astype(np.int64)
+        fast[todo[~(below | above) & (np.abs(y - np.floor(y) - 0.5) <= _HALF_MARGIN)]] = False
+        e[todo[below]] -= 1
+        e[todo[above]] += 1
+        todo = todo[below | above]
+        fast[todo] &= (e[todo] >= _EXPONENTS[0]) & (e[todo] <= _EXPONENTS[1])
+    fast[todo] = False
+    fast |= zero
+    d[zero], e[zero] = 0, 0
+    slow = np.flatnonzero(~fast)
+    d[slow], e[slow] = 0, 0
+
+    # the 12 digits (ASCII), most significant first, and how many remain without trailing zeros
+    groups = (d // 100_000_000, (d // 10_000) % 10_000, d % 10_000)
+    digits = np.empty((n, _DIGITS), np.uint8)
+    for i, g in enumerate(groups):
+        digits[:, 4 * i:4 * i + 4] = _GROUP_TEXT[g]
+    g0, g1, g2 = (_GROUP_ZEROS[g] for g in groups)
+    trailing = np.where(groups[2] != 0, g2, np.where(groups[1] != 0, 4 + g1, 8 + g0))
+    significant = np.maximum(_DIGITS - trailing, 1)
+    fixed = (e >= -4) & (e < _DIGITS)
+    small = fixed & (e < 0)  # 0.000ddd: "0." and -E - 1 zeros before the digits
+    # the point follows digit `point` (-2: none among the digits, as for 0.000ddd)
+    point = np.where(fixed, np.where(small, -2, e), 0)
+    kept = np.where(_COLUMN[:_DIGITS] < np.maximum(significant, point + 1)[:, None], digits, 0)
+    dot = np.where(significant > point + 1, ord("."), 0).astype(np.uint8)[:, None]
+    spread = np.zeros((n, _DIGITS + 1), np.uint8)  # the digits with the point among them
+    spread[:, :_DIGITS] = kept
+    after = np.zeros((n, _DIGITS + 1), np.uint8)
+    after[:, 1:] = kept
+    j, at = _COLUMN[None, :], point[:, None]
+    spread = np.where(j <= at, spread, np.where(j == at + 1, dot, after))
+    columns: list[np.ndarray] = []
+    negative = values < 0
+    if negative.any():
+        columns.append(np.where(negative, ord("-"), 0).astype(np.uint8)[:, None])
+    if small.any():
+        prefix = np.zeros((n, 5), np.uint8)
+        prefix[small, :2] = (ord("0"), ord("."))
+        prefix[:, 2:] = np.where(small[:, None] & (-e[:, None] > _COLUMN[None, 1:4]), ord("0"), 0)
+        columns.append(prefix)
+    columns.append(spread)
+    exponential = ~fixed
+    if exponential.any():
+        tail = np.zeros((n, 4), np.uint8)
+        x = np.flatnonzero(exponential)
+        tail[x, 0] = ord("e")
+        tail[x, 1] = np.where(e[x] < 0, ord("-"), ord("+"))
+        tail[x, 2] = np.abs(e[x]) // 10 + ord("0")
+        tail[x, 3] = np.abs(e[x]) % 10 + ord("0")
+        columns.append(tail)
+    columns.append(seps[:, None])
+    table = np.concatenate(columns, axis=1)
+    table[slow, :-1] = 0
+    table[slow, 0] = _MARK
+    text = table.tobytes().translate(None, b"\0")
+    if not slow.size:
+        return text
+    pieces = text.split(bytes([_MARK]))
+    fallback = [(NUMBER % v).encode("ascii") for v in values[slow].tolist()]
+    out = [pieces[0]]
+    for word, piece in zip(fallback, pieces[1:]):
+        out += [word, piece]
+    return b"".join(out)
 
 
 def _chunks(header: list[str], times: np.ndarray, joints: np.ndarray, rates: np.ndarray | None,

@@ -85,10 +85,33 @@ def base_targets(robot: Robot, positions: np.ndarray, rotations: np.ndarray, car
     else:
         shifted[:, 0] -= cart
     out = np.zeros((len(shifted), 4, 4))
-    out[:, :3, :3] = r_inv @ rotations
-    out[:, :3, 3] = shifted @ r_inv.T + p_inv
+    if np.array_equal(r_inv, np.eye(3)):  # the mount only shifts the base
+        out[:, :3, :3] = rotations
+        out[:, :3, 3] = shifted + p_inv
+    else:
+        out[:, :3, :3] = np.matmul(r_inv, rotations)
+        out[:, :3, 3] = np.matmul(r_inv, shifted[:, :, None])[:, :, 0] + p_inv
     out[:, 3, 3] = 1.0
     return out
+
+
+class BaseTargets:
+    """:func:`base_targets` of a whole motion, computed a slice at a time: ``targets[a:b]`` is the
+    (b - a, 4, 4) stack of those samples, ``len(targets)`` the number of samples (a long segment's
+    stack is never held whole; an IK that takes slices of an array takes these the same way)."""
+
+    def __init__(self, robot: Robot, positions: np.ndarray, rotations: np.ndarray, cart: np.ndarray):
+        self.robot, self.positions, self.rotations = robot, positions, rotations
+        self.cart = np.asarray(cart, dtype=float)
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return base_targets(self.robot, self.positions[index], self.rotations[index], self.cart[index])
+        k = range(len(self))[index]
+        return base_targets(self.robot, self.positions[k:k + 1], self.rotations[k:k + 1], self.cart[k:k + 1])[0]
 
 
 def mount_placement(xyz, rpy) -> pin.SE3:
@@ -244,10 +267,18 @@ class Robot:
         rot = self.mount.rotation
         out = np.empty_like(base)
         out[:, 3] = base[:, 3]
-        out[:, :3, :3] = rot @ base[:, :3, :3]
-        out[:, :3, 3] = base[:, :3, 3] @ rot.T + self.mount.translation
+        if self._upright:  # the mount only shifts the base
+            out[:, :3] = base[:, :3]
+        else:
+            out[:, :3] = np.matmul(rot, base[:, :3])
+        out[:, :3, 3] += self.mount.translation
         out[:, :k, 3] += rows[:, :k]
         return out
+
+    @cached_property
+    def _upright(self) -> bool:
+        """Whether the mount's rotation is exactly the identity (its poses are then only shifted)."""
+        return bool(np.array_equal(self.mount.rotation, np.eye(3)))
 
     # -- the tool centre point ------------------------------------------------------------
 

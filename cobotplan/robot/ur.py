@@ -146,7 +146,7 @@ def pose_errors(Ta: np.ndarray, Tb: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     Ta = np.asarray(Ta, dtype=float)
     Tb = np.asarray(Tb, dtype=float)
     dp = np.linalg.norm(Ta[..., :3, 3] - Tb[..., :3, 3], axis=-1)
-    R = np.einsum("...ji,...jk->...ik", Ta[..., :3, :3], Tb[..., :3, :3])
+    R = np.matmul(np.swapaxes(Ta[..., :3, :3], -1, -2), Tb[..., :3, :3])
     tr = R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2]
     w = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0],
                   R[..., 1, 0] - R[..., 0, 1]], axis=-1)
@@ -233,35 +233,45 @@ class URKinematics:
     # -- forward -------------------------------------------------------------------------
 
     def forward_dh(self, q) -> np.ndarray:
-        """Flange pose in the DH base frame, (N, 4, 4), for joints ``q`` (N, 6) [rad]."""
+        """Flange pose in the DH base frame, (N, 4, 4), for joints ``q`` (N, 6) [rad].
+
+        The product ``A_1 ... A_6`` written out per axis: joints 2-4 are parallel, so frame 4
+        is frame 1 turned by q2 + q3 + q4 about z1, after the links a2, a3 in the plane of
+        frame 1 and the offset d4 along z1; frames 5 and 6 follow by their joints' turns.
+        """
         q = _check_joints(q)
         n = len(q)
-        a = (0.0, self.a2, self.a3, 0.0, 0.0, 0.0)
-        d = (self.d1, 0.0, 0.0, self.d4, self.d5, self.d6)
-        c, s = np.cos(q), np.sin(q)
-        out = None
-        for i in range(6):
-            ca, sa = np.cos(_ALPHA[i]), np.sin(_ALPHA[i])
-            if abs(ca) < 1e-15:
-                ca = 0.0
-            if abs(sa) < 1e-15:
-                sa = 0.0
-            A = np.zeros((n, 4, 4))
-            A[:, 0, 0] = c[:, i]
-            A[:, 0, 1] = -s[:, i] * ca
-            A[:, 0, 2] = s[:, i] * sa
-            A[:, 0, 3] = a[i] * c[:, i]
-            A[:, 1, 0] = s[:, i]
-            A[:, 1, 1] = c[:, i] * ca
-            A[:, 1, 2] = -c[:, i] * sa
-            A[:, 1, 3] = a[i] * s[:, i]
-            A[:, 2, 1] = sa
-            A[:, 2, 2] = ca
-            A[:, 2, 3] = d[i]
-            A[:, 3, 3] = 1.0
-            out = A if out is None else out @ A
-        assert out is not None  # the product of the six joints' transforms
+        out = np.zeros((n, 4, 4))
+        out[:, 3, 3] = 1.0
+        for a in range(0, n, FORWARD_CHUNK):
+            self._forward_dh_into(q[a:a + FORWARD_CHUNK], out[a:a + FORWARD_CHUNK])
         return out
+
+    def _forward_dh_into(self, q: np.ndarray, out: np.ndarray) -> None:
+        """:meth:`forward_dh` of ``q`` (n, 6) written into the first three rows of ``out`` (n, 4, 4)."""
+        d1, a2, a3, d4, d5, d6 = self.dh
+        c1, s1 = np.cos(q[:, 0]), np.sin(q[:, 0])
+        q23 = q[:, 1] + q[:, 2]
+        q234 = q23 + q[:, 3]
+        c234, s234 = np.cos(q234), np.sin(q234)
+        c5, s5 = np.cos(q[:, 4]), np.sin(q[:, 4])
+        c6, s6 = np.cos(q[:, 5]), np.sin(q[:, 5])
+        u = a2 * np.cos(q[:, 1]) + a3 * np.cos(q23)  # frame 4's origin along x1 = (c1, s1, 0)
+        v = a2 * np.sin(q[:, 1]) + a3 * np.sin(q23)  # ... along y1 = (0, 0, 1)
+        # x4 = c234 x1 + s234 y1, y4 = z1 = (s1, -c1, 0), z4 = s234 x1 - c234 y1
+        x4 = (c234 * c1, c234 * s1, s234)
+        z4 = (s234 * c1, s234 * s1, -c234)
+        y4 = (s1, -c1, 0.0)
+        for i in range(3):
+            x5 = c5 * x4[i] + s5 * y4[i]  # x5 = c5 x4 + s5 y4, y5 = -z4, z5 = -s5 x4 + c5 y4
+            z5 = c5 * y4[i] - s5 * x4[i]
+            out[:, i, 0] = c6 * x5 - s6 * z4[i]
+            out[:, i, 1] = -s6 * x5 - c6 * z4[i]
+            out[:, i, 2] = z5
+            out[:, i, 3] = d5 * z4[i] + d6 * z5
+        out[:, 0, 3] += u * c1 + d4 * s1
+        out[:, 1, 3] += u * s1 - d4 * c1
+        out[:, 2, 3] += d1 + v
 
     def forward(self, q) -> np.ndarray:
         """Flange pose in the model's base frame, (N, 4, 4), for joints ``q`` (N, 6) [rad].
@@ -270,11 +280,18 @@ class URKinematics:
         are computed in chunks of :data:`FORWARD_CHUNK` rows (cache-sized temporaries).
         """
         q = _check_joints(q)
-        if len(q) <= FORWARD_CHUNK:
-            return self.base @ self.forward_dh(q) @ self.tool
-        out = np.empty((len(q), 4, 4))
-        for a in range(0, len(q), FORWARD_CHUNK):
-            out[a:a + FORWARD_CHUNK] = self.base @ self.forward_dh(q[a:a + FORWARD_CHUNK]) @ self.tool
+        n = len(q)
+        out = np.zeros((n, 4, 4))
+        out[:, 3, 3] = 1.0
+        tool = None if _is_identity(self.tool) else self.tool
+        rot, shift = self.base[:3, :3], self.base[:3, 3]
+        for a in range(0, n, FORWARD_CHUNK):
+            part = out[a:a + FORWARD_CHUNK]
+            self._forward_dh_into(q[a:a + FORWARD_CHUNK], part)
+            part[:, :3] = np.matmul(rot, part[:, :3])
+            part[:, :3, 3] += shift
+            if tool is not None:
+                part[:] = part @ tool
         return out
 
     # -- inverse -------------------------------------------------------------------------
@@ -299,16 +316,23 @@ class URKinematics:
         """
         return self._solve(_check_poses(T), q6_ref)[0]
 
-    def _solve(self, T: np.ndarray, q6_ref=None,
-               singular_sin: float = WRIST_SINGULAR_SIN) -> tuple[np.ndarray, np.ndarray]:
+    def _solve(self, T: np.ndarray, q6_ref=None, singular_sin: float = WRIST_SINGULAR_SIN,
+               branch: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`solve` on checked poses, q6 = ``q6_ref`` where ``|sin q5| < singular_sin``.
 
-        Returns the (N, 8, 6) solutions and the (N, 8) ``|sin q5|`` of each branch.
+        Returns the (N, 8, 6) solutions and the (N, 8) ``|sin q5|`` of each branch; with
+        ``branch`` (an index ``4 * shoulder + 2 * wrist + elbow``), only that branch's, (N, 6)
+        and (N,), computed by the same formulas (the same numbers as column ``branch`` of the
+        eight, at about a fifth of the cost).
         Arrays are indexed [pose, shoulder, wrist, elbow]; for a given shoulder the wrist
         flip is ``(q5, q6) -> (-q5, q6 + pi)`` (negates s5, c6 and s6, keeps c5), q2..q4
         then follow per branch.
         """
         n = len(T)
+        if branch is None:
+            shoulders, wrists, elbows = (0, 1), (0, 1), (0, 1)
+        else:
+            shoulders, wrists, elbows = (branch // 4,), ((branch // 2) % 2,), (branch % 2,)
         q6_ref = np.broadcast_to(np.asarray(0.0 if q6_ref is None else q6_ref, dtype=float), (n,))
         d1, a2, a3, d4, d5, d6 = self.dh
         with np.errstate(invalid="ignore", over="ignore"):
@@ -333,14 +357,16 @@ class URKinematics:
             cphi, sphi = p5x / r, p5y / r
             ca = np.sqrt(np.maximum((r - d4) * (r + d4), 0.0)) / r  # cos(alpha)
             # q1 = phi + alpha | phi + pi - alpha
-            q1 = np.stack([phi + alpha, phi + np.pi - alpha], axis=1)  # (N, 2)
-            c1 = np.stack([cphi * ca - sphi * ratio, -(cphi * ca) - sphi * ratio], axis=1)
-            s1 = np.stack([sphi * ca + cphi * ratio, -(sphi * ca) + cphi * ratio], axis=1)
+            q1 = np.stack([phi + alpha if s == 0 else phi + np.pi - alpha for s in shoulders], axis=1)  # (N, S)
+            c1 = np.stack([cphi * ca - sphi * ratio if s == 0 else -(cphi * ca) - sphi * ratio
+                           for s in shoulders], axis=1)
+            s1 = np.stack([sphi * ca + cphi * ratio if s == 0 else -(sphi * ca) + cphi * ratio
+                           for s in shoulders], axis=1)
 
-            def along_x1(vx, vy):  # component along x1 = (c1, s1, 0), (N, 2)
+            def along_x1(vx, vy):  # component along x1 = (c1, s1, 0), (N, S)
                 return vx[:, None] * c1 + vy[:, None] * s1
 
-            def along_z1(vx, vy):  # component along z1 = (s1, -c1, 0), (N, 2)
+            def along_z1(vx, vy):  # component along z1 = (s1, -c1, 0), (N, S)
                 return vx[:, None] * s1 - vy[:, None] * c1
 
             # wrist 2: cos q5 = z6 . z1; |sin q5| = norm of z6 across z1 (not
@@ -355,10 +381,10 @@ class URKinematics:
             q6a = np.arctan2(-yz, xz)
             h6 = np.hypot(xz, yz)
             c6a, s6a = xz / h6, -yz / h6
-            singular = s5a < singular_sin  # (N, 2)
-            q6 = np.stack([q6a, q6a + np.pi], axis=2)  # (N, 2, 2)
-            c6 = np.stack([c6a, -c6a], axis=2)
-            s6 = np.stack([s6a, -s6a], axis=2)
+            singular = s5a < singular_sin  # (N, S)
+            q6 = np.stack([q6a if w == 0 else q6a + np.pi for w in wrists], axis=2)  # (N, S, W)
+            c6 = np.stack([c6a if w == 0 else -c6a for w in wrists], axis=2)
+            s6 = np.stack([s6a if w == 0 else -s6a for w in wrists], axis=2)
             xx, yx = along_x1(x6x, x6y), along_x1(y6x, y6y)
             xy, yy, zy = x6z[:, None], y6z[:, None], z6z[:, None]
             wx = along_x1(px, py) - d6 * zx  # wrist centre in the arm plane (frame 1)
@@ -370,9 +396,9 @@ class URKinematics:
                 q6 = np.where(sing3, q6s[:, :, None], q6)
                 c6 = np.where(sing3, cs[:, :, None], c6)
                 s6 = np.where(sing3, ss[:, :, None], s6)
-            s5 = np.stack([s5a, -s5a], axis=2)
+            s5 = np.stack([s5a if w == 0 else -s5a for w in wrists], axis=2)
             C5 = c5[:, :, None]
-            E = (slice(None), slice(None), None)  # (N, 2) -> (N, 2, 1)
+            E = (slice(None), slice(None), None)  # (N, S) -> (N, S, 1)
 
             # frame-4 origin o4 = p - d6 z6 + d5 (s6 x6 + c6 y6) and x4 = c5 (c6 x6 - s6 y6)
             # - s5 z6, both in the plane of frame 1 (x1, y1 = (0, 0, 1))
@@ -388,18 +414,23 @@ class URKinematics:
             g = np.arctan2(oy, ox)
             h = np.arctan2(a3 * s3a, a2 + a3 * c3)
 
-            out = np.empty((n, 2, 2, 2, 6))
+            out = np.empty((n, len(shoulders), len(wrists), len(elbows), 6))
             out[..., 0] = _wrap(q1)[:, :, None, None]
-            out[:, :, :, 0, 1] = _wrap(g - h)
-            out[:, :, :, 1, 1] = _wrap(g + h)
-            out[:, :, :, 0, 2] = q3a
-            out[:, :, :, 1, 2] = _wrap(-q3a)  # q3a = pi -> +pi, not -pi
-            out[:, :, :, 0, 3] = _wrap(q234 - g + h - q3a)
-            out[:, :, :, 1, 3] = _wrap(q234 - g - h + q3a)
-            out[:, :, 0, :, 4] = q5a[:, :, None]
-            out[:, :, 1, :, 4] = _wrap(-q5a)[:, :, None]
+            for i, e in enumerate(elbows):
+                if e == 0:
+                    out[:, :, :, i, 1] = _wrap(g - h)
+                    out[:, :, :, i, 2] = q3a
+                    out[:, :, :, i, 3] = _wrap(q234 - g + h - q3a)
+                else:
+                    out[:, :, :, i, 1] = _wrap(g + h)
+                    out[:, :, :, i, 2] = _wrap(-q3a)  # q3a = pi -> +pi, not -pi
+                    out[:, :, :, i, 3] = _wrap(q234 - g - h + q3a)
+            for i, w in enumerate(wrists):
+                out[:, :, i, :, 4] = (q5a if w == 0 else _wrap(-q5a))[:, :, None]
             out[..., 5] = _wrap(q6)[..., None]
             out[~ok3] = np.nan  # also NaN where the shoulder is unreachable (c3 NaN)
+        if branch is not None:
+            return out.reshape(n, 6), s5a[:, 0]
         abs_s5 = np.repeat(s5a, 4, axis=1)
         return out.reshape(n, 8, 6), abs_s5
 
@@ -475,24 +506,36 @@ class URKinematics:
             raise ValueError(f"q_start must be 6 finite joint angles, got {q_start!r}")
 
         out = np.full((n, 6), np.nan)
-        sols, s5 = self._solve(T)
-        near = s5 < TRACK_NEAR_SINGULAR_SIN
+        sols0, s5_0 = self._solve(T[:1])
+        near0 = s5_0 < TRACK_NEAR_SINGULAR_SIN
         dp, dr = pose_errors(self.forward(q_start[None]), T[:1])
         if dp[0] <= START_POSE_TOLERANCE and dr[0] <= START_POSE_TOLERANCE:
             out[0] = q_start
         else:
-            cand = self._step_candidates(T[:1], q_start[5], sols[:1], near[:1])[0]
+            cand = self._step_candidates(T[:1], q_start[5], sols0, near0)[0]
             pick = _nearest(cand, q_start)
             if pick < 0:
                 return out, float("nan")
             out[0] = _unwrap_to(cand[pick], q_start)
-        cand0 = self._step_candidates(T[:1], out[0, 5], sols[:1], near[:1])[0]
+        cand0 = self._step_candidates(T[:1], out[0, 5], sols0, near0)[0]
         branch = max(_nearest(cand0, out[0]), 0)
+
+        # The followed branch alone, solved once per branch from the row it is first followed
+        # at (the 8 solutions only where a step is large and along the one-by-one stretches).
+        followed: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
+
+        def along(b: int, start: int) -> tuple[np.ndarray, np.ndarray]:
+            """Branch ``b``'s solutions and near-singular flags from row ``start`` on."""
+            if b not in followed:
+                q_b, s5_b = self._solve(T[start:], branch=b)
+                followed[b] = (start, q_b, s5_b < TRACK_NEAR_SINGULAR_SIN)
+            first_row, q_b, near_b = followed[b]
+            return q_b[start - first_row:], near_b[start - first_row:]
 
         k = 0  # last filled row
         window = TRACK_GREEDY_WINDOW
         while k < n - 1:
-            seg = sols[k + 1:, branch]  # (M, 6), wrapped
+            seg, seg_near = along(branch, k + 1)  # (M, 6) wrapped, (M,)
             prev = np.vstack([out[k:k + 1], seg[:-1]])
             step = wrap_angle(seg - prev)  # NaN where unreachable
             size = np.linalg.norm(step, axis=1)
@@ -502,10 +545,10 @@ class URKinematics:
             with np.errstate(invalid="ignore"):
                 large = np.flatnonzero(size > TRACK_JUMP_MIN)
                 if large.size:
-                    alld = np.linalg.norm(wrap_angle(sols[k + 1 + large] - prev[large, None, :]), axis=2)
+                    alld = np.linalg.norm(wrap_angle(self._solve(T[k + 1 + large])[0] - prev[large, None, :]), axis=2)
                     best = np.min(alld, axis=1, initial=np.inf, where=np.isfinite(alld))
                     jump[large] = size[large] > TRACK_JUMP_RATIO * best
-            bad = ~np.isfinite(size) | jump | near[k + 1:, branch]
+            bad = ~np.isfinite(size) | jump | seg_near
             first = int(np.argmax(bad)) if bad.any() else len(seg)
             if first > 0:
                 rows = out[k] + np.cumsum(step[:first], axis=0)
@@ -515,19 +558,23 @@ class URKinematics:
                 window = TRACK_GREEDY_WINDOW
             else:  # no progress: widen the one-by-one stretch (long singular runs stay O(N log N))
                 window *= 2
+            if k >= n - 1:
+                break
             # one by one: nearest solution to the previous row; the candidates of the
             # stretch are solved at once with q6 kept from row k at near-singular wrists
             stop = min(n - 1, k + window)
             span = slice(k + 1, stop + 1)
-            batch = self._step_candidates(T[span], out[k, 5], sols[span], near[span])
+            sols, s5 = self._solve(T[span])
+            near = s5 < TRACK_NEAR_SINGULAR_SIN
+            batch = self._step_candidates(T[span], out[k, 5], sols, near)
             for j in range(k + 1, stop + 1):
-                cand = batch[j - k - 1]
+                i = j - k - 1
+                cand = batch[i]
                 pick = _nearest(cand, out[j - 1])
-                if (pick >= 0 and near[j].any()
+                if (pick >= 0 and near[i].any()
                         and np.linalg.norm(wrap_angle(cand[pick] - out[j - 1])) > TRACK_JUMP_MIN):
                     # q6 of row k no longer fits: keep the previous row's instead
-                    cand = self._step_candidates(T[j:j + 1], out[j - 1, 5], sols[j:j + 1],
-                                                 near[j:j + 1])[0]
+                    cand = self._step_candidates(T[j:j + 1], out[j - 1, 5], sols[i:i + 1], near[i:i + 1])[0]
                     pick = _nearest(cand, out[j - 1])
                 if pick < 0:
                     return out, _max_step(out)
