@@ -113,6 +113,54 @@ def _leftovers(folder: Path, target: Path) -> list[str]:
     return sorted(p.name for p in folder.iterdir() if p.name != target.name)
 
 
+def _python_text(table: np.ndarray) -> str:
+    """The CSV lines of ``table`` as Python's own ``%`` formatting writes NUMBER (the reference)."""
+    table = np.asarray(table, dtype=float) + 0.0
+    line = ",".join([export.NUMBER] * table.shape[1]) + "\n"
+    return (line * len(table)) % tuple(table.ravel().tolist())
+
+
+def _hard_numbers(rng: np.random.Generator) -> np.ndarray:
+    """Numbers where 12-digit %g text is easy to get wrong: every decade the format can meet, powers
+    of ten and their neighbours, exact and near ties at the 13th digit, fixed/exponent switches,
+    values the vectorised path leaves to Python (tiny, huge, subnormal, not finite), and the signs."""
+    decades = 10.0 ** rng.integers(-16, 40, 40_000)
+    parts = [
+        rng.uniform(-1.0, 1.0, 40_000) * decades,
+        rng.uniform(-7.0, 7.0, 40_000),  # joints [rad]
+        np.round(rng.uniform(-10.0, 10.0, 20_000), int(rng.integers(0, 12))),  # short decimals
+        decades * (1.0 + rng.integers(-6, 7, 40_000) * 2.0**-52),  # at powers of ten
+        (rng.integers(10**11, 10**12, 20_000) + 0.5) * 10.0 ** rng.integers(-20, 20, 20_000),  # ties
+        (rng.integers(10**11, 10**12, 20_000) + 0.5 + rng.uniform(-1e-3, 1e-3, 20_000))
+        * 10.0 ** rng.integers(-20, 20, 20_000),  # near ties
+        np.array([0.0, -0.0, 1e-4, 1e-5, 9.99999999999e-5, 9.999999999995e-5, 99999999999.95, 999999999999.5,
+                  1e11, 1e12, 1e-11, 1e-12, 9.9999999999995e-12, 1e33, 1e34, 9.99999999999e33, 1000000000005.0,
+                  5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, np.nan, np.inf, -np.inf, 0.1 + 0.2]),
+    ]
+    x = np.concatenate(parts)
+    x = np.concatenate([x, -x])
+    return x[:len(x) // 8 * 8].reshape(-1, 8)
+
+
+def test_csv_numbers_are_pythons_own_text_of_the_format():
+    # the vectorised formatter writes exactly the characters of NUMBER % value, number by number
+    rng = np.random.default_rng(20261216)
+    table = _hard_numbers(rng)
+    ours, python = export.format_rows(table).split("\n"), _python_text(table).split("\n")
+    assert len(ours) == len(python)
+    wrong = [(a, b) for a, b in zip(ours, python) if a != b]
+    assert not wrong, wrong[:5]
+    for shape in ((1, 1), (3, 0), (0, 3), (5, 1)):
+        t = rng.uniform(-3, 3, shape)
+        assert export.format_rows(t) == _python_text(t)
+
+
+def test_csv_numbers_of_a_plan_are_pythons_own_text(plans):
+    traj = plans(PROGRAMS / "paper_ur10_line.yaml").trajectory
+    table = np.column_stack([traj.times, traj.joints])
+    assert export.format_rows(table) == _python_text(table)
+
+
 def test_write_atomic_writes_exactly_the_text(tmp_path):
     target = tmp_path / "traj.csv"
     text = csv_text(_awkward_trajectory()) + "ünïcode ✓\n"

@@ -21,6 +21,8 @@ rad). Two options extend it for controllers:
 
 Numbers are written with :data:`NUMBER` (``%.12g``), :data:`CHUNK_ROWS` rows at a time, so
 that a million rows go to the file as they are formatted (:func:`csv_chunks`, :func:`write_atomic`).
+The text is made by numpy a block at a time (:func:`format_rows`), the same characters as
+Python's ``%`` formatting, which writes the few numbers the vectorised path leaves to it.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from __future__ import annotations
 import os
 import tempfile
 from collections.abc import Iterable, Iterator
+from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -48,6 +51,8 @@ NUMBER = "%.12g"
 NUMBER_RELATIVE_ERROR = 5e-12
 #: Rows formatted at a time (bounds the text held in memory).
 CHUNK_ROWS = 20_000
+#: Numbers :func:`format_rows` formats in one vectorised pass (its temporaries stay in the cache).
+FORMAT_NUMBERS = 1 << 15
 
 
 def csv_chunks(traj: Trajectory, velocities: bool | np.ndarray = False, units: str = "si",
@@ -92,7 +97,10 @@ def format_rows(table: np.ndarray) -> str:
         return "\n" * len(table)
     seps = np.full(table.shape[1], ord(","), np.uint8)
     seps[-1] = ord("\n")
-    return _format_g12(table.ravel(), np.tile(seps, len(table))).decode("ascii")
+    rows = max(1, FORMAT_NUMBERS // table.shape[1])
+    block = np.tile(seps, min(rows, len(table)))
+    return b"".join(_format_g12(table[a:a + rows].ravel(), block[:table[a:a + rows].size])
+                    for a in range(0, len(table), rows)).decode("ascii")
 
 
 def _format_percent(values: np.ndarray, seps: np.ndarray) -> bytes:
@@ -110,108 +118,120 @@ _EXPONENTS = (-11, 33)
 #: scaling's error: its rounding is then unambiguous); exact ties are among them.
 _HALF_MARGIN = 2.0 ** -11
 _POW10 = 10.0 ** np.arange(23)
-#: Marks a value written by Python in the vectorised text.
-_MARK = 1
-#: The ASCII digits of 0..9999, four each, and their trailing zeros (four for 0).
-_GROUP_TEXT = (np.arange(10_000)[:, None] // np.array([1000, 100, 10, 1]) % 10 + ord("0")).astype(np.uint8)
-_GROUP_ZEROS = sum((np.arange(10_000) % 10**k == 0).astype(np.int8) for k in range(1, 5))
-_COLUMN = np.arange(_DIGITS + 1)
+
+
+@cache
+def _texts() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Byte tables the vectorised formatter writes with (0 bytes are dropped), built on first use:
+
+    - groups (250_000, 5): row ``((r * 5 + keep) * 2 + point) * 10_000 + g`` is the four digits of
+      g (0000..9999) cut to their first ``keep``, with, when r < 4, a slot after digit r that is
+      the point if ``point``;
+    - heads (10, 6): row ``5 * negative + k`` is the sign, then for k < 4 "0." and k zeros;
+    - tails (70, 4): row ``E + 35`` is "e-XX" / "e+XX" for the decimal exponent E, row 0 nothing;
+    - zeros (10_000,): the trailing zeros of g (four for 0).
+    """
+    g = np.arange(10_000)
+    digits = (g[:, None] // np.array([1000, 100, 10, 1]) % 10 + ord("0")).astype(np.uint8)
+    groups = np.zeros((5, 5, 2, 10_000, 5), np.uint8)
+    for keep in range(5):
+        kept = digits * (np.arange(4) < keep).astype(np.uint8)
+        for r in range(5):
+            for point in range(2):
+                if r == 4:
+                    groups[r, keep, point, :, :4] = kept
+                else:
+                    groups[r, keep, point, :, :r + 1] = kept[:, :r + 1]
+                    groups[r, keep, point, :, r + 1] = ord(".") if point else 0
+                    groups[r, keep, point, :, r + 2:] = kept[:, r + 1:]
+    heads = np.zeros((10, 6), np.uint8)
+    for negative in range(2):
+        for k in range(5):
+            text = ("-" if negative else "") + ("0." + "0" * k if k < 4 else "")
+            heads[5 * negative + k, :len(text)] = list(text.encode())
+    tails = np.zeros((70, 4), np.uint8)
+    for exponent in range(-34, 35):
+        if exponent:
+            tails[exponent + 35] = list(f"e{exponent:+03d}".encode())
+    zeros = sum((g % 10**k == 0).astype(np.int8) for k in range(1, 5))
+    return groups.reshape(-1, 5), heads, tails, zeros
 
 
 def _format_g12(values: np.ndarray, seps: np.ndarray) -> bytes:
-    """``NUMBER % v`` (``%.12g``) of every value (finite, -0.0 already 0) followed by its separator
-    byte ``seps``, as ASCII: vectorised, character columns that are filled or left empty.
+    """``NUMBER % v`` (``%.12g``) of every value (-0.0 already 0) followed by its separator byte
+    ``seps``, as ASCII: vectorised, in columns of bytes where an empty byte (0) is dropped.
 
     Each value is scaled to 12 integer digits D and a decimal exponent E; %g then writes fixed
     notation for -4 <= E < 12, else d.ddde+XX, with trailing zeros (and a bare point) removed.
-    Values outside :data:`_EXPONENTS`, not finite, or whose rounding to 12 digits is within
-    :data:`_HALF_MARGIN` of a tie are written by Python."""
+    The digits are written four at a time from :func:`_texts`. Values outside
+    :data:`_EXPONENTS`, not finite, or whose rounding to 12 digits is within :data:`_HALF_MARGIN`
+    of a tie are written by Python."""
     if NUMBER != "%.12g":  # the columns below are %.12g's
         return _format_percent(values, seps)
+    texts, heads, tails, zeros = _texts()
     a = np.abs(values)
     n = len(a)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        e = np.floor(np.log10(a))
-    zero = a == 0.0
-    fast = np.isfinite(e) & (e >= _EXPONENTS[0]) & (e <= _EXPONENTS[1])
-    e = np.where(fast, e, 0.0).astype(np.int64)
-    d = np.zeros(n, np.int64)
-    todo = np.flatnonzero(fast)
-    for _ in range(3):  # log10's exponent is off by one at most
-        if not todo.size:
-            break
-        up = 11 - e[todo]
-        with np.errstate(over="ignore"):
-            y = np.where(up >= 0, a[todo] * _POW10[np.clip(up, 0, 22)], a[todo] / _POW10[np.clip(-up, 0, 22)])
-        r = np.rint(y)
-        below, above = y < 1e11, r > 1e12  # E one too large, one too small
-        carry = r == 1e12  # rounds up to the next power of ten
-        r[carry] = 1e11
-        e[todo[carry]] += 1
-        d[todo] = r.astype(np.int64)
-        fast[todo[~(below | above) & (np.abs(y - np.floor(y) - 0.5) <= _HALF_MARGIN)]] = False
-        e[todo[below]] -= 1
-        e[todo[above]] += 1
-        todo = todo[below | above]
-        fast[todo] &= (e[todo] >= _EXPONENTS[0]) & (e[todo] <= _EXPONENTS[1])
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        e = np.floor(np.log10(a))  # -inf at 0, NaN at NaN
+        fast = (e >= _EXPONENTS[0]) & (e <= _EXPONENTS[1])
+        e = np.where(fast, e, 0.0).astype(np.int64)
+        d = np.zeros(n)
+        todo = None  # first all values, then those whose exponent was one off
+        for _ in range(3):  # log10's exponent is off by one at most
+            part = slice(None) if todo is None else todo
+            ee, aa = e[part], a[part]
+            up = 11 - ee
+            y = np.where(up >= 0, aa * _POW10[np.clip(up, 0, 22)], aa / _POW10[np.clip(-up, 0, 22)])
+            r = np.rint(y)
+            off = (y < 1e11) | (r > 1e12)  # E one too large, one too small
+            carry = r == 1e12  # rounds up to the next power of ten
+            r[carry] = 1e11
+            tie = ~off & (np.abs(y - np.floor(y) - 0.5) <= _HALF_MARGIN)
+            d[part] = r
+            e[part] = ee + carry - (y < 1e11) + (r > 1e12)
+            if todo is None:
+                fast &= ~tie
+                todo = np.flatnonzero(fast & off)
+            else:
+                fast[todo[tie]] = False
+                todo = todo[off]
+            fast[todo] &= (e[todo] >= _EXPONENTS[0]) & (e[todo] <= _EXPONENTS[1])
+            if not todo.size:
+                break
     fast[todo] = False
+    zero = a == 0.0  # written "0": D = 0, E = 0
     fast |= zero
-    d[zero], e[zero] = 0, 0
-    slow = np.flatnonzero(~fast)
-    d[slow], e[slow] = 0, 0
+    d = np.where(fast & ~zero, d, 0.0).astype(np.int64)
+    e = np.where(fast & ~zero, e, 0).astype(np.int32)
 
-    # the 12 digits (ASCII), most significant first, and how many remain without trailing zeros
-    groups = (d // 100_000_000, (d // 10_000) % 10_000, d % 10_000)
-    digits = np.empty((n, _DIGITS), np.uint8)
-    for i, g in enumerate(groups):
-        digits[:, 4 * i:4 * i + 4] = _GROUP_TEXT[g]
-    g0, g1, g2 = (_GROUP_ZEROS[g] for g in groups)
-    trailing = np.where(groups[2] != 0, g2, np.where(groups[1] != 0, 4 + g1, 8 + g0))
+    groups = [(d // 100_000_000).astype(np.int32), (d // 10_000 % 10_000).astype(np.int32),
+              (d % 10_000).astype(np.int32)]
+    trailing = np.where(groups[2] != 0, zeros[groups[2]],
+                        np.where(groups[1] != 0, 4 + zeros[groups[1]], 8 + zeros[groups[0]]))
     significant = np.maximum(_DIGITS - trailing, 1)
     fixed = (e >= -4) & (e < _DIGITS)
     small = fixed & (e < 0)  # 0.000ddd: "0." and -E - 1 zeros before the digits
-    # the point follows digit `point` (-2: none among the digits, as for 0.000ddd)
-    point = np.where(fixed, np.where(small, -2, e), 0)
-    kept = np.where(_COLUMN[:_DIGITS] < np.maximum(significant, point + 1)[:, None], digits, 0)
-    dot = np.where(significant > point + 1, ord("."), 0).astype(np.uint8)[:, None]
-    spread = np.zeros((n, _DIGITS + 1), np.uint8)  # the digits with the point among them
-    spread[:, :_DIGITS] = kept
-    after = np.zeros((n, _DIGITS + 1), np.uint8)
-    after[:, 1:] = kept
-    j, at = _COLUMN[None, :], point[:, None]
-    spread = np.where(j <= at, spread, np.where(j == at + 1, dot, after))
-    columns: list[np.ndarray] = []
-    negative = values < 0
-    if negative.any():
-        columns.append(np.where(negative, ord("-"), 0).astype(np.uint8)[:, None])
-    if small.any():
-        prefix = np.zeros((n, 5), np.uint8)
-        prefix[small, :2] = (ord("0"), ord("."))
-        prefix[:, 2:] = np.where(small[:, None] & (-e[:, None] > _COLUMN[None, 1:4]), ord("0"), 0)
-        columns.append(prefix)
-    columns.append(spread)
+    point = np.where(fixed, np.where(small, -8, e), 0)  # the digit the point follows (-8: none)
+    written = np.maximum(significant, point + 1)
+    shown = (significant > point + 1) & ~small
     exponential = ~fixed
+    head = 5 * (values < 0) + np.where(small, -e - 1, 4)
+    pieces = [np.take(heads, head, axis=0)]
+    for k, g in enumerate(groups):
+        r = point - 4 * k
+        r = np.where((r >= 0) & (r <= 3), r, 4)
+        keep = np.clip(written - 4 * k, 0, 4)
+        pieces.append(np.take(texts, ((r * 5 + keep) * 2 + shown) * 10_000 + g, axis=0))
     if exponential.any():
-        tail = np.zeros((n, 4), np.uint8)
-        x = np.flatnonzero(exponential)
-        tail[x, 0] = ord("e")
-        tail[x, 1] = np.where(e[x] < 0, ord("-"), ord("+"))
-        tail[x, 2] = np.abs(e[x]) // 10 + ord("0")
-        tail[x, 3] = np.abs(e[x]) % 10 + ord("0")
-        columns.append(tail)
-    columns.append(seps[:, None])
-    table = np.concatenate(columns, axis=1)
-    table[slow, :-1] = 0
-    table[slow, 0] = _MARK
-    text = table.tobytes().translate(None, b"\0")
-    if not slow.size:
-        return text
-    pieces = text.split(bytes([_MARK]))
-    fallback = [(NUMBER % v).encode("ascii") for v in values[slow].tolist()]
-    out = [pieces[0]]
-    for word, piece in zip(fallback, pieces[1:]):
-        out += [word, piece]
-    return b"".join(out)
+        pieces.append(np.take(tails, np.where(exponential, e + 35, 0), axis=0))
+    pieces.append(seps[:, None])
+    table = np.concatenate(pieces, axis=1)
+    # Python's text in the row (22 bytes or more: the longest %.12g text is 19 characters)
+    for i, v in zip(np.flatnonzero(~fast).tolist(), values[~fast].tolist()):
+        word = (NUMBER % v).encode("ascii")
+        table[i, :-1] = 0
+        table[i, :len(word)] = np.frombuffer(word, np.uint8)
+    return table.tobytes().translate(None, b"\0")
 
 
 def _chunks(header: list[str], times: np.ndarray, joints: np.ndarray, rates: np.ndarray | None,
