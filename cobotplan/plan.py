@@ -513,7 +513,7 @@ def _at_rate(program: Program, robot: Robot, segments: list[SegmentPlan], rate: 
         x, x_rate = law.at(merged)
         x[0], x[-1] = motion.cart_start, motion.cart_end
         positions, rotations = motion.pose_at(merged)
-        ik = solve_ik(robot, base_targets(robot, positions, rotations, x), motion.arm_start)
+        ik = solve_ik(robot, BaseTargets(robot, positions, rotations, x), motion.arm_start)
         steps(f"segment {j} at {rate:g} Hz: measuring")
         solved = np.column_stack([x, ik.joints])
         where = np.empty(len(merged), dtype=int)
@@ -531,14 +531,15 @@ def _at_rate(program: Program, robot: Robot, segments: list[SegmentPlan], rate: 
         # (at the waypoints' exact times, which the grid times match within GRID_TOLERANCE)
         if start_row:
             m_times, m_rows = np.concatenate(([lo_t], seg_times)), np.vstack([motion.q_start, seg_rows])
+            m_idx = np.concatenate(([0], new_idx))  # their places in the merged grid
         else:
-            m_times, m_rows = seg_times.copy(), seg_rows
+            m_times, m_rows, m_idx = seg_times.copy(), seg_rows, new_idx
         if closing:
-            m_times[-1] = hi_t
+            m_times[-1] = hi_t  # the merged grid's last time (the segment's end)
         if len(m_times):
             m = measure(robot, motion, m_times, m_rows, ik.max_pose_error, previous, (solved[0], solved[-1]),
                         lambda t, law=law: law.at(t)[0], rest=(j == 1, last),
-                        bands=(bounds.wrist, bounds.elbow))
+                        bands=(bounds.wrist, bounds.elbow), law_poses=(positions[m_idx], rotations[m_idx]))
             measurements.append(m)
             found += findings(m, bounds, robot, motion, method, finer="use a higher rate")
             previous = ((float(m_times[-2]), m_rows[-2]) if closing and len(m_times) > 1

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -32,6 +33,7 @@ from .findings import Finding, Reason
 from .motion import SegmentMotion
 from .program import Program
 from .robot import Robot
+from .robot.model import VECTORISED_ROWS
 
 
 @dataclass(frozen=True)
@@ -175,7 +177,7 @@ class Measurement:
         """Per row interval, each arm joint's speed over its limit (n - 1, 6)."""
         return np.abs(self.speeds[:, self.axes:]) / self.speed_limit
 
-    @property
+    @cached_property
     def joint_speed_ratios(self) -> np.ndarray:
         """Per arm joint, its largest speed over its limit (6,) (the column maxima of :attr:`speed_ratio`)."""
         return _largest_magnitudes(self.speeds[:, self.axes:]) / self.speed_limit
@@ -188,12 +190,12 @@ class Measurement:
     def fastest_joint(self) -> str:
         return self.joint_names[int(np.argmax(self.joint_speed_ratios))] if len(self.speeds) else self.joint_names[0]
 
-    @property
+    @cached_property
     def cart_speeds(self) -> np.ndarray:
         """Per axis, its largest speed between rows [m/s] (axes,)."""
         return _largest_magnitudes(self.speeds[:, :self.axes])
 
-    @property
+    @cached_property
     def cart_accelerations(self) -> np.ndarray:
         """Per axis, its largest acceleration at the rows [m/s²] (axes,)."""
         return _largest_magnitudes(self.accelerations[:, :self.axes])
@@ -216,10 +218,11 @@ class Measurement:
 
 
 def _largest_magnitudes(columns: np.ndarray) -> np.ndarray:
-    """max |x| of each column of ``columns`` (n, k) (0 without rows), as max(max x, -min x): no (n, k) temporary."""
-    if len(columns) == 0:
-        return np.zeros(columns.shape[1])
-    return np.maximum(columns.max(axis=0), -columns.min(axis=0))
+    """max |x| of each column of ``columns`` (n, k) (0 without rows), :data:`MEASURE_CHUNK` rows at a time."""
+    out = np.zeros(columns.shape[1])
+    for a in range(0, len(columns), MEASURE_CHUNK):
+        np.maximum(out, np.abs(columns[a:a + MEASURE_CHUNK]).max(axis=0), out=out)
+    return out
 
 
 def cart_columns(rows: np.ndarray) -> np.ndarray:
@@ -233,7 +236,8 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
             ik_residual: float = math.nan, previous: tuple[float, np.ndarray] | None = None,
             waypoint_rows: tuple[np.ndarray | None, np.ndarray | None] | None = None,
             cart_at=None, rest: tuple[bool, bool] = (False, False), flange: np.ndarray | None = None,
-            bands: tuple[float, float] = (0.0, 0.0)) -> Measurement:
+            bands: tuple[float, float] = (0.0, 0.0),
+            law_poses: tuple[np.ndarray, np.ndarray] | None = None) -> Measurement:
     """Measure one segment's rows ``rows`` (n, axes + 6) at ``times`` [s] (any grid inside the segment).
 
     Args:
@@ -252,6 +256,9 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
             (each row's forward kinematics is then not computed again).
         bands: The program's wrist and elbow bands [rad] (0: none), which decide where the arm
             is checked between dense rows.
+        law_poses: The motion law's flange positions (n, 3) [m] and orientations (n, 3, 3) at
+            ``times``, when already computed (by default the motion's samples on its own grid,
+            else :meth:`~cobotplan.motion.SegmentMotion.pose_at`).
     """
     times = np.asarray(times, dtype=float)
     rows = np.asarray(rows, dtype=float)
@@ -262,15 +269,21 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
     ur = robot.analytic is not None
     values, gap, arm_lost = (np.empty((n, 2)), np.empty(n), np.empty(n, bool)) if ur else (None, None, None)
     own_grid = times is motion.times  # the planner's own grid: the motion law's samples
+    # one FK for all the rows, whatever the chunks (the closed form on many rows, as flange_poses_world)
+    closed = flange is None and robot.analytic is not None and n > VECTORISED_ROWS
     for a in range(0, n, MEASURE_CHUNK):
         b = min(n, a + MEASURE_CHUNK)
         part = slice(a, b)
-        poses = robot.flange_poses_world(rows[part], None if flange is None else flange[part])
+        in_base = flange[part] if flange is not None else robot.analytic.forward(rows[part, motion.axes:]) \
+            if closed else None
+        poses = robot.flange_poses_world(rows[part], in_base)
         world, rotations = poses[:, :3, 3], poses[:, :3, :3]
         # the taught path and timing are the TCP's
         tool = world if motion.tcp is None else world + np.einsum("nij,j->ni", rotations, motion.tcp[:3, 3])
         clearance[part] = robot.clearance(world, cart[part])
-        if own_grid:
+        if law_poses is not None:
+            law_positions, law_rotations = law_poses[0][part], law_poses[1][part]
+        elif own_grid:
             law_positions, law_rotations = motion.positions[part], motion.rotations[part]
         else:
             law_positions, law_rotations = motion.pose_at(times[part])

@@ -138,3 +138,26 @@ def test_the_robot_keeps_its_own_copy_of_the_tcp():
     robot = _load("ur5e", tcp=tcp)
     tcp.translation = np.array([0.0, 0.0, 0.5])
     assert robot.tcp.translation[2] == 0.15
+
+
+@pytest.mark.parametrize("rpy", [(0.0, 0.0, 0.0), (0.0, 0.0, 0.7), (np.pi, 0.0, -0.4)])
+def test_world_poses_and_base_targets_invert_each_other(rpy):
+    """flange_poses_world (vectorised, a mount without rotation taken as a shift only) against
+    pinocchio one by one, and base_targets / BaseTargets taking them back to the arm's base."""
+    from cobotplan.robot.model import BaseTargets, base_targets
+
+    robot = load_robot("ur10", None, "tool0", mount_placement([0.1, -0.4, 0.5], rpy))
+    rows = _rows(1500, 4)
+    world = robot.flange_poses_world(rows)
+    one = np.array([robot.flange_in_world(q).homogeneous for q in rows])
+    dp, dr = pose_errors(world, one)
+    assert dp.max() < 1e-9 and dr.max() < 1e-9  # the CB URDF's pi/2 in 12 digits: ~1e-11
+    base = np.array([robot.flange_in_base(q[1:]).homogeneous for q in rows])
+    targets = base_targets(robot, world[:, :3, 3], world[:, :3, :3], rows[:, 0])
+    dp, dr = pose_errors(targets, base)
+    assert dp.max() < 1e-9 and dr.max() < 1e-9
+    lazy = BaseTargets(robot, world[:, :3, 3], world[:, :3, :3], rows[:, 0])
+    assert len(lazy) == len(rows)
+    for part in (slice(0, 7), slice(700, 1500), slice(None)):
+        np.testing.assert_array_equal(lazy[part], targets[part])
+    np.testing.assert_array_equal(lazy[-1], targets[-1])

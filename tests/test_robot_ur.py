@@ -354,3 +354,48 @@ def test_track_nan_rows_from_the_first_unreachable_pose(robot, kin):
     assert np.isfinite(max_step)
     dp, dr = pose_errors(_pin_fk(robot, q[:first]), T[:first])
     assert dp.max() < TOL and dr.max() < TOL
+
+
+# -- one branch, and the forward kinematics written out -------------------------------------
+
+
+def _dh_product(kin: URKinematics, q: np.ndarray) -> np.ndarray:
+    """T_dh(q) as the product A_1 ... A_6 of the standard DH transforms Rz(q) Tz(d) Tx(a) Rx(alpha)."""
+    a = (0.0, kin.a2, kin.a3, 0.0, 0.0, 0.0)
+    d = (kin.d1, 0.0, 0.0, kin.d4, kin.d5, kin.d6)
+    alpha = (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0)
+    out = np.eye(4)
+    for i in range(6):
+        rz = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, q[i]), np.zeros(3))
+        tz = pin.SE3(np.eye(3), np.array([a[i], 0.0, d[i]]))
+        rx = pin.SE3(pin.rpy.rpyToMatrix(alpha[i], 0.0, 0.0), np.zeros(3))
+        out = out @ (rz * tz * rx).homogeneous
+    return out
+
+
+@pytest.mark.parametrize("name", ["ur3", "ur10", "ur5e", "ur20"])
+def test_forward_dh_is_the_product_of_the_six_dh_transforms(name):
+    kin = URKinematics.named(name)
+    qs = _random_q(300, 7, span=2 * TWO_PI)
+    ours = kin.forward_dh(qs)
+    np.testing.assert_allclose(ours, np.array([_dh_product(kin, q) for q in qs]), atol=1e-14, rtol=0)
+    np.testing.assert_array_equal(ours[:, 3], np.tile([0.0, 0.0, 0.0, 1.0], (len(qs), 1)))
+
+
+def test_one_branch_is_the_eight_solutions_column(robot, kin):
+    """_solve(branch=b) is column b of the eight solutions and their |sin q5|, to the bit, on poses of
+    every kind: ordinary, at and next to the wrist singularity (q6 from the reference), out of reach."""
+    qs = _random_q(400, 11)
+    qs[:60, 4] = 0.0
+    qs[60:120, 4] = 3e-11
+    qs[120:160, 4] = np.pi
+    T = _pin_fk(robot, qs)
+    T[160:200, :3, 3] *= 4.0  # beyond the arm's reach
+    T[200:240, :2, 3] *= 1e-3  # the wrist centre on joint 1's axis
+    ref = np.random.default_rng(3).uniform(-np.pi, np.pi, len(T))
+    for q6_ref, singular in ((None, 1e-10), (ref, 1e-6)):
+        sols, s5 = kin._solve(T, q6_ref, singular)
+        for b in range(8):
+            one, s5_one = kin._solve(T, q6_ref, singular, branch=b)
+            np.testing.assert_array_equal(one, sols[:, b])
+            np.testing.assert_array_equal(s5_one, s5[:, b])

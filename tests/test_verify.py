@@ -103,3 +103,71 @@ def test_rows_that_leave_the_taught_configuration_are_a_reach_failure():
     d4 = abs(float(wrist.translation[1]))
     inside = np.hypot(w[:, 0] - axis[0], w[:, 1] - axis[1]) < d4
     assert list(inside) == [False, True, True, True, False]
+
+
+def _fields(m: verify.Measurement) -> dict:
+    return {k: getattr(m, k) for k in verify.Measurement.__dataclass_fields__}
+
+
+def _assert_same(a: verify.Measurement, b: verify.Measurement) -> None:
+    for (key, x), y in zip(_fields(a).items(), _fields(b).values()):
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            np.testing.assert_array_equal(x, y, err_msg=key)
+        else:
+            assert x == y or (x != x and y != y), key  # NaN residuals equal too
+
+
+def test_measuring_in_chunks_gives_the_same_figures(monkeypatch):
+    """The rows' figures computed a few rows at a time (and the clearance between them a few intervals
+    at a time) are those computed at once, to the bit, on the planner's grid and on another grid."""
+    for name in ("ur5_arc", "ur10_multi_segment", "ur10_wrist_band"):
+        plan = planned(PROGRAMS / f"{name}.yaml")
+        robot, segments = plan.robot, plan.segments
+        for j, seg in enumerate(segments):
+            motion, rows = seg.motion, seg.joints
+            previous = None if j == 0 else (float(segments[j - 1].motion.times[-2]), segments[j - 1].joints[-2])
+            rest = (j == 0, j == len(segments) - 1)
+            kw = dict(previous=previous, cart_at=lambda t, law=seg.cart: law.at(t)[0], rest=rest, bands=(0.1, 0.1))
+            whole = verify.measure(robot, motion, motion.times, rows, 1e-12, **kw)
+            other = motion.times.copy()  # not the motion's own grid: the law's poses are recomputed
+            poses = motion.pose_at(other)
+            whole_other = verify.measure(robot, motion, other, rows, 1e-12, **kw)
+            given = verify.measure(robot, motion, other, rows, 1e-12, law_poses=poses, **kw)
+            with monkeypatch.context() as patch:
+                patch.setattr(verify, "MEASURE_CHUNK", 7)
+                _assert_same(verify.measure(robot, motion, motion.times, rows, 1e-12, **kw), whole)
+                _assert_same(verify.measure(robot, motion, other, rows, 1e-12, **kw), whole_other)
+            _assert_same(given, whole_other)
+            np.testing.assert_allclose(whole_other.timing_error, whole.timing_error, rtol=0, atol=1e-12)
+
+
+def _reference_accelerations(times, rows, previous, rest):
+    """The accelerations at the rows as second differences of the rows with their neighbours joined."""
+    acc_t, acc_q = times, rows
+    if previous is not None:
+        acc_t, acc_q = np.concatenate(([previous[0]], times)), np.vstack([previous[1], rows])
+    if len(times) > 1 and rest[0]:
+        acc_t, acc_q = np.concatenate(([2.0 * times[0] - times[1]], acc_t)), np.vstack([rows[:1], acc_q])
+    if len(times) > 1 and rest[1]:
+        acc_t, acc_q = np.concatenate((acc_t, [2.0 * times[-1] - times[-2]])), np.vstack([acc_q, rows[-1:]])
+    if len(acc_t) <= 2:
+        return np.zeros((0, rows.shape[1])), np.zeros(0)
+    v = np.diff(acc_q, axis=0) / np.diff(acc_t)[:, None]
+    return np.diff(v, axis=0) / (0.5 * (acc_t[2:] - acc_t[:-2]))[:, None], acc_t[1:-1]
+
+
+def test_accelerations_are_second_differences_with_the_neighbours():
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 3, 10):
+        times = np.cumsum(rng.uniform(0.01, 0.1, n)) + 1.0
+        rows = rng.normal(size=(n, 7))
+        for prev in (None, (0.5, rng.normal(size=7))):
+            for straddles in ((False, True) if prev is not None else (False,)):
+                i_t = np.concatenate(([prev[0]], times)) if straddles else times
+                i_q = np.vstack([prev[1], rows]) if straddles else rows
+                speeds = np.diff(i_q, axis=0) / np.diff(i_t)[:, None]
+                for rest in ((False, False), (True, False), (False, True), (True, True)):
+                    got = verify._accelerations(times, rows, speeds, straddles, prev, rest)
+                    want = _reference_accelerations(times, rows, prev, rest)
+                    np.testing.assert_array_equal(got[0], want[0])
+                    np.testing.assert_array_equal(got[1], want[1])

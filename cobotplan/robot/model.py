@@ -27,6 +27,10 @@ from .dh import DH_MODELS, build_dh_model
 AXIS_TILT_TOLERANCE = 1e-6
 
 
+#: Rows from which :meth:`Robot.flange_poses_world` uses the closed-form FK of a UR arm (it agrees
+#: with pinocchio's to ~1e-11: the CB URDFs write pi/2 with 12 digits).
+VECTORISED_ROWS = 1000
+
 #: Names whose example-robot-data loader points at another robot's URDF
 #: (example-robot-data 5.0 maps "ur3" to the UR5 loader): the file to use instead.
 URDF_OVERRIDES = {"ur3": "ur3_robot.urdf"}
@@ -256,7 +260,7 @@ class Robot:
         k = self.axes
         if in_base is not None:
             base = np.asarray(in_base, dtype=float)
-        elif self.analytic is not None and len(rows) > 1000:  # vectorised, equal to pinocchio's FK
+        elif self.analytic is not None and len(rows) > VECTORISED_ROWS:  # vectorised, equal to pinocchio's FK
             base = self.analytic.forward(rows[:, k:])
         else:
             base = np.empty((len(rows), 4, 4))
