@@ -9,7 +9,7 @@ damped least squares near singular configurations. It works for any arm.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -107,7 +107,8 @@ ANALYTIC_CHUNK = 50_000
 ANALYTIC_POSE_TOLERANCE = 1e-9
 
 
-def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray) -> IKResult:
+def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, out: np.ndarray | None = None
+          ) -> IKResult:
     """Arm joints along base-frame targets: closed form for UR arms wherever it reaches, else CLIK.
 
     The closed-form tracker (about 20x faster) is used when the arm fits the UR
@@ -119,16 +120,21 @@ def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray) 
     error) sends the rest of the segment to :func:`clik`. Long segments are tracked in
     chunks of :data:`ANALYTIC_CHUNK` poses (each starting at the previous chunk's last
     row), which bounds the memory of the 8-branch solutions; ``targets`` may be a
-    :class:`BaseTargets`, whose poses are then made a chunk at a time too.
+    :class:`BaseTargets`, whose poses are then made a chunk at a time too. ``out`` (N, 6), when
+    given, receives the joints (e.g. the arm's columns of the rows) and is the result's ``joints``.
     """
     analytic = robot.analytic
     if analytic is None:
-        return clik(robot, targets, q_start)
+        result = clik(robot, targets, q_start)
+        if out is None:
+            return result
+        out[:] = result.joints
+        return replace(result, joints=out)
     from .robot.ur import pose_errors
 
     started = time.perf_counter()
     n = len(targets)
-    q = np.empty((n, 6))
+    q = np.empty((n, 6)) if out is None else out
     q[0] = q_start
     worst, iterations, damped, crossed, crossings = 0.0, 0, 0, False, 0
     k = 0  # last row filled

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -284,16 +284,17 @@ def _segment_rows(program: Program, robot: Robot, problem: CartProblem, law, j: 
     found = law.segments[j]
     if isinstance(found, Finding):
         return SegmentPlan(motion, segment, findings=(found,), seconds=time.perf_counter() - started)
+    joints = np.empty((len(motion.times), motion.axes + 6))  # the rows: the cart's axes, then the arm
+    joints[:, :motion.axes] = np.reshape(found.positions, (len(joints), -1))
     if found.arm is not None:  # the method moved the arm itself
-        ik = IKResult(found.arm, found.arm_error, 0, 0, 0.0, law.method)
+        joints[:, motion.axes:] = found.arm
+        ik = IKResult(joints[:, motion.axes:], found.arm_error, 0, 0, 0.0, law.method)
         residual = math.nan
-    else:
+    else:  # the IK writes the rows' arm columns
         ik = solve_ik(robot, BaseTargets(robot, motion.positions, motion.rotations, found.positions),
-                      motion.arm_start)
+                      motion.arm_start, out=joints[:, motion.axes:])
         residual = ik.max_pose_error
     steps(f"segment {motion.index}: measuring")
-    joints = np.column_stack([found.positions, ik.joints])
-    ik = replace(ik, joints=joints[:, motion.axes:])  # the IK's joints are the rows' arm columns
     if float(np.max(np.abs(joints[-1] - motion.q_end))) <= WAYPOINT_TOLERANCE:
         joints[-1] = motion.q_end  # the row at the waypoint is the taught configuration
     m = measure(robot, motion, motion.times, joints, residual, previous,
@@ -513,9 +514,11 @@ def _at_rate(program: Program, robot: Robot, segments: list[SegmentPlan], rate: 
         x, x_rate = law.at(merged)
         x[0], x[-1] = motion.cart_start, motion.cart_end
         positions, rotations = motion.pose_at(merged)
-        ik = solve_ik(robot, BaseTargets(robot, positions, rotations, x), motion.arm_start)
+        solved = np.empty((len(merged), motion.axes + 6))  # the cart's axes, then the arm the IK writes
+        solved[:, :motion.axes] = np.reshape(x, (len(merged), -1))
+        ik = solve_ik(robot, BaseTargets(robot, positions, rotations, x), motion.arm_start,
+                      out=solved[:, motion.axes:])
         steps(f"segment {j} at {rate:g} Hz: measuring")
-        solved = np.column_stack([x, ik.joints])
         where = np.empty(len(merged), dtype=int)
         where[order] = np.arange(len(merged))
         new_idx = where[len(motion.times):]

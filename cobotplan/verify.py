@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
@@ -86,10 +85,11 @@ class Measurement:
         path_error: The TCP's distance from the taught primitive [m] (n,).
         timing_error: The TCP's distance from the motion law's point at the row's time [m] (n,).
         orientation_error: Angle between the flange's orientation and the motion law's [rad] (n,).
-        speeds: Per row interval, signed speed of every axis [m/s, rad/s].
-        accelerations: Signed acceleration of every axis at the rows that have a neighbour on
-            both sides (the row before the segment included when given) [m/s², rad/s²].
-        acceleration_times: Their times [s].
+        neighbours: The rows around ``rows`` that the speeds and accelerations are taken with
+            (the row before the segment, the rests at the program's ends).
+        speed_peaks: Per axis, its largest speed between rows, |speeds| (axes + 6,) [m/s, rad/s].
+        acceleration_peaks: Per axis, its largest acceleration, |accelerations| (axes + 6,) [m/s², rad/s²].
+        acceleration_peak_rows: Per axis, where in ``accelerations`` that is (the first such) (axes + 6,).
         start_error, end_error: |q - q_taught| at the segment's first and last waypoint (axes + 6,), or
             None when that waypoint has no row on the grid.
         ik_residual: The inverse kinematics' largest residual [m or rad] (NaN when the arm's rows
@@ -112,9 +112,10 @@ class Measurement:
     path_error: np.ndarray
     timing_error: np.ndarray
     orientation_error: np.ndarray
-    speeds: np.ndarray
-    accelerations: np.ndarray
-    acceleration_times: np.ndarray
+    neighbours: Neighbours
+    speed_peaks: np.ndarray
+    acceleration_peaks: np.ndarray
+    acceleration_peak_rows: np.ndarray
     start_error: np.ndarray | None
     end_error: np.ndarray | None
     ik_residual: float
@@ -177,10 +178,28 @@ class Measurement:
         """Per row interval, each arm joint's speed over its limit (n - 1, 6)."""
         return np.abs(self.speeds[:, self.axes:]) / self.speed_limit
 
-    @cached_property
+    @property
+    def speeds(self) -> np.ndarray:
+        """Per row interval of ``between_times``, signed speed of every axis [m/s, rad/s] (computed
+        from the rows on each access; the measurement keeps only :attr:`speed_peaks`)."""
+        return _speeds(self.between_times, self.rows, self.neighbours.before, 0, len(self.between_times) - 1)
+
+    @property
+    def accelerations(self) -> np.ndarray:
+        """Signed acceleration of every axis at the rows that have a neighbour on both sides (the row
+        before the segment and the rests included) [m/s², rad/s²] (computed from the rows on each
+        access; the measurement keeps only its peaks)."""
+        return _accelerations(self.times, self.rows, self.neighbours, 0, self.neighbours.count(len(self.rows)))[0]
+
+    @property
+    def acceleration_times(self) -> np.ndarray:
+        """The times of :attr:`accelerations` [s]."""
+        return self.neighbours.times(self.times)[1:-1]
+
+    @property
     def joint_speed_ratios(self) -> np.ndarray:
         """Per arm joint, its largest speed over its limit (6,) (the column maxima of :attr:`speed_ratio`)."""
-        return _largest_magnitudes(self.speeds[:, self.axes:]) / self.speed_limit
+        return self.speed_peaks[self.axes:] / self.speed_limit
 
     @property
     def max_joint_speed_ratio(self) -> float:
@@ -188,17 +207,22 @@ class Measurement:
 
     @property
     def fastest_joint(self) -> str:
-        return self.joint_names[int(np.argmax(self.joint_speed_ratios))] if len(self.speeds) else self.joint_names[0]
+        return self.joint_names[int(np.argmax(self.joint_speed_ratios))] if len(self.between_times) > 1 \
+            else self.joint_names[0]
 
-    @cached_property
+    @property
     def cart_speeds(self) -> np.ndarray:
         """Per axis, its largest speed between rows [m/s] (axes,)."""
-        return _largest_magnitudes(self.speeds[:, :self.axes])
+        return self.speed_peaks[:self.axes]
 
-    @cached_property
+    @property
     def cart_accelerations(self) -> np.ndarray:
         """Per axis, its largest acceleration at the rows [m/s²] (axes,)."""
-        return _largest_magnitudes(self.accelerations[:, :self.axes])
+        return self.acceleration_peaks[:self.axes]
+
+    def acceleration_peak(self, axis: int) -> float:
+        """The time [s] of axis ``axis``'s largest acceleration."""
+        return float(self.neighbours.times(self.times)[1 + int(self.acceleration_peak_rows[axis])])
 
     @property
     def max_cart_speed(self) -> float:
@@ -217,12 +241,93 @@ class Measurement:
         return float(np.abs(steps[:, 0]).sum() if self.axes == 1 else np.hypot(*steps.T).sum())
 
 
-def _largest_magnitudes(columns: np.ndarray) -> np.ndarray:
-    """max |x| of each column of ``columns`` (n, k) (0 without rows), :data:`MEASURE_CHUNK` rows at a time."""
-    out = np.zeros(columns.shape[1])
-    for a in range(0, len(columns), MEASURE_CHUNK):
-        np.maximum(out, np.abs(columns[a:a + MEASURE_CHUNK]).max(axis=0), out=out)
-    return out
+@dataclass(frozen=True, eq=False)
+class Neighbours:
+    """The rows a segment's speeds and accelerations are taken with, besides its own.
+
+    Attributes:
+        before: The row before the segment (axes + 6,) when its interval is one of the segment's
+            (it straddles the segment's start waypoint), else None.
+        previous: (time, row) of the row before the first one (the previous segment's), or None.
+        rest: Whether the robot stands still before the first row and after the last: the same
+            row one interval before (after) is then a neighbour.
+    """
+
+    before: np.ndarray | None
+    previous: tuple[float, np.ndarray] | None
+    rest: tuple[bool, bool]
+
+    def around(self, times: np.ndarray, rows: np.ndarray
+               ) -> tuple[list[tuple[float, np.ndarray]], list[tuple[float, np.ndarray]]]:
+        """(time, row) of the neighbours before the rows and after them, in order."""
+        front = [] if self.previous is None else [(float(self.previous[0]), np.asarray(self.previous[1], float))]
+        if len(times) > 1 and self.rest[0]:  # from rest: the same row one interval before
+            front.insert(0, (2.0 * times[0] - times[1], rows[0]))
+        back = [(2.0 * times[-1] - times[-2], rows[-1])] if len(times) > 1 and self.rest[1] else []
+        return front, back
+
+    def times(self, times: np.ndarray) -> np.ndarray:
+        """The times of the rows with their neighbours, in order [s]."""
+        front, back = self.around(times, times[:, None])
+        return np.concatenate(([t for t, _ in front], times, [t for t, _ in back]))
+
+    def count(self, n: int) -> int:
+        """The number of accelerations of ``n`` rows with these neighbours."""
+        k = n + (self.previous is not None) + (n > 1 and self.rest[0]) + (n > 1 and self.rest[1])
+        return max(k - 2, 0)
+
+
+def _speeds(between_times: np.ndarray, rows: np.ndarray, before: np.ndarray | None, a: int, b: int) -> np.ndarray:
+    """The speeds of row intervals a..b - 1 of ``between_times`` [m/s, rad/s]: (rows[i + 1] - rows[i]) /
+    (t[i + 1] - t[i]) over the rows, preceded by ``before`` when given."""
+    if before is None:
+        q = rows[a:b + 1]
+    else:
+        q = rows[a - 1:b] if a > 0 else np.vstack([before, rows[:b]])
+    speeds = np.diff(q, axis=0)
+    speeds /= np.diff(between_times[a:b + 1])[:, None]
+    return speeds
+
+
+def _accelerations(times: np.ndarray, rows: np.ndarray, neighbours: Neighbours, a: int, b: int
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Accelerations a..b - 1 of the rows with their neighbours, and their times: the second
+    differences (v(i + 1) - v(i)) / ((t(i + 2) - t(i)) / 2) of the speeds v between consecutive ones."""
+    front, back = neighbours.around(times, rows)
+    h, n = len(front), len(rows)
+    lo, hi = a, b + 2  # the rows (with neighbours) these accelerations take
+    parts_t, parts_q = [], []
+    for t, q in front[lo:min(hi, h)]:
+        parts_t.append([t])
+        parts_q.append(q[None])
+    r0, r1 = max(lo - h, 0), min(hi - h, n)
+    if r1 > r0:
+        parts_t.append(times[r0:r1])
+        parts_q.append(rows[r0:r1])
+    for t, q in back[max(lo - h - n, 0):max(hi - h - n, 0)]:
+        parts_t.append([t])
+        parts_q.append(q[None])
+    acc_t = np.concatenate(parts_t) if parts_t else np.zeros(0)
+    if len(acc_t) <= 2:
+        return np.zeros((0, rows.shape[1])), np.zeros(0)
+    acc_q = np.concatenate(parts_q) if len(parts_q) > 1 else parts_q[0]
+    v = np.diff(acc_q, axis=0) / np.diff(acc_t)[:, None]
+    return np.diff(v, axis=0) / (0.5 * (acc_t[2:] - acc_t[:-2]))[:, None], acc_t[1:-1]
+
+
+def _peaks(blocks, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per column, the largest |x| of consecutive blocks (m, width) of a table, and its row (the
+    first such; NaN counts as the largest, as with numpy's max and argmax)."""
+    peak, where, start = np.zeros(width), np.zeros(width, dtype=np.int64), 0
+    for block in blocks:
+        if len(block):
+            size = np.abs(block)
+            top, at = size.max(axis=0), size.argmax(axis=0)
+            better = (top > peak) | (np.isnan(top) & ~np.isnan(peak))
+            peak = np.maximum(peak, top)
+            where = np.where(better, start + at, where)
+        start += len(block)
+    return peak, where
 
 
 def cart_columns(rows: np.ndarray) -> np.ndarray:
@@ -312,9 +417,14 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
         chord = np.hypot(*(p_wp - p_prev))  # the previous segment's piece, taken straight
         between = np.concatenate(([min(math.sqrt(max(near**2 - 0.25 * chord**2, 0.0)), before[0])], between))
         i_times, i_rows = np.concatenate(([t_prev], times)), np.vstack([q_prev, rows])
-    speeds = np.diff(i_rows, axis=0)
-    speeds /= np.diff(i_times)[:, None]
-    accelerations, acceleration_times = _accelerations(times, rows, speeds, len(i_rows) > len(rows), previous, rest)
+    neighbours = Neighbours(i_rows[0] if len(i_rows) > len(rows) else None, previous, rest)
+    width = rows.shape[1]
+    speed_peaks, _ = _peaks((_speeds(i_times, rows, neighbours.before, a, min(a + MEASURE_CHUNK, len(i_times) - 1))
+                             for a in range(0, len(i_times) - 1, MEASURE_CHUNK)), width)
+    count = neighbours.count(n)
+    acceleration_peaks, acceleration_peak_rows = _peaks(
+        (_accelerations(times, rows, neighbours, a, min(a + MEASURE_CHUNK, count))[0]
+         for a in range(0, count, MEASURE_CHUNK)), width)
     arm_between = None
     if ur:
         if not ik_residual <= IK_RESIDUAL_TOLERANCE:  # rows off the motion law: ask at the law's own poses
@@ -331,7 +441,8 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
         segment=motion.index, joint_names=robot.joint_names, times=times, rows=rows,
         clearance=clearance, clearance_between=between, between_times=i_times,
         path_error=path_error, timing_error=timing_error, orientation_error=orientation_error,
-        speeds=speeds, accelerations=accelerations, acceleration_times=acceleration_times,
+        neighbours=neighbours, speed_peaks=speed_peaks, acceleration_peaks=acceleration_peaks,
+        acceleration_peak_rows=acceleration_peak_rows,
         start_error=None if start is None else np.abs(start - motion.q_start),
         end_error=None if end is None else np.abs(end - motion.q_end),
         ik_residual=float(ik_residual), speed_limit=robot.velocity_limit, arm_between=arm_between,
@@ -354,46 +465,6 @@ def _clearance_between(motion: SegmentMotion, axis_xy: np.ndarray, times: np.nda
     return np.concatenate([clearance_between(motion, axis_xy, times[a:a + MEASURE_CHUNK + 1],
                                              cart[a:a + MEASURE_CHUNK + 1], cart_at, sub)
                            for a in range(0, n, MEASURE_CHUNK)])
-
-
-def _accelerations(times: np.ndarray, rows: np.ndarray, speeds: np.ndarray, straddles: bool,
-                   previous: tuple[float, np.ndarray] | None, rest: tuple[bool, bool]
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Signed accelerations at the rows with a neighbour on both sides, and their times: the
-    rows' own, with the row before the segment (``previous``) and the rests of ``rest`` (a row
-    one interval before the first or after the last with the same configuration) as neighbours.
-
-    ``speeds`` are the rows' interval speeds, preceded by that from ``previous`` when
-    ``straddles`` (:func:`measure`'s): the rows' own differences are not taken twice."""
-    front: list[tuple[float, np.ndarray]] = []  # (time, row) before the rows, in order
-    back: list[tuple[float, np.ndarray]] = []
-    if previous is not None:
-        front.append((float(previous[0]), np.asarray(previous[1], dtype=float)))
-    if len(times) > 1 and rest[0]:  # from rest: the same row one interval before
-        front.insert(0, (2.0 * times[0] - times[1], rows[0]))
-    if len(times) > 1 and rest[1]:  # to rest: the same row one interval after
-        back.append((2.0 * times[-1] - times[-2], rows[-1]))
-    acc_t = np.concatenate(([t for t, _ in front], times, [t for t, _ in back]))
-    if len(acc_t) <= 2:
-        return np.zeros((0, rows.shape[1])), np.zeros(0)
-    own = speeds[1:] if straddles else speeds  # velocity between the rows
-    head = tail = own[:0]  # ... and from the rows before them, to the rows after them
-    if front:
-        head_t = np.array([*(t for t, _ in front), times[0]])
-        head = np.diff(np.vstack([*(q for _, q in front), rows[:1]]), axis=0) / np.diff(head_t)[:, None]
-    if back:
-        tail_t = np.array([times[-1], *(t for t, _ in back)])
-        tail = np.diff(np.vstack([rows[-1:], *(q for _, q in back)]), axis=0) / np.diff(tail_t)[:, None]
-    if len(own) == 0:
-        out = np.diff(np.concatenate([head, tail]), axis=0)
-    else:  # the differences of [head, own, tail], without joining them
-        out = np.empty((len(head) + len(own) + len(tail) - 1, rows.shape[1]))
-        h, m = len(head), len(own)
-        np.subtract(own[1:], own[:-1], out=out[h:h + m - 1])
-        out[:h] = np.diff(np.concatenate([head, own[:1]]), axis=0)
-        out[h + m - 1:] = np.diff(np.concatenate([own[-1:], tail]), axis=0)
-    out /= (0.5 * (acc_t[2:] - acc_t[:-2]))[:, None]
-    return out, acc_t[1:-1]
 
 
 #: Points per row interval at which the arm's reach and bands are checked between rows.
@@ -559,10 +630,9 @@ def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion
                 f"{limit} of {vmax:g} m/s")
         limit = "cart.max_acceleration" if axes == 1 else "its cart.max_acceleration"
         if amax and m.cart_accelerations[i] > amax + ACCELERATION_SLACK:
-            k = int(np.argmax(np.abs(m.accelerations[:, i])))
+            when = m.acceleration_peak(i)
             add(Reason.CART_LIMITS, f"{who} accelerates at {m.cart_accelerations[i]:.4f} m/s^2 at t = "
-                f"{m.acceleration_times[k]:.3f} s, over {limit} = {amax:g} m/s^2",
-                float(m.acceleration_times[k]))
+                f"{when:.3f} s, over {limit} = {amax:g} m/s^2", when)
     if m.max_joint_speed_ratio > 1 + SPEED_SLACK:
         add(Reason.JOINT_LIMITS, f"{m.fastest_joint} moves at {m.max_joint_speed_ratio:.2f} times its speed limit")
     outside = (arm < robot.lower - JOINT_LIMIT_SLACK) | (arm > robot.upper + JOINT_LIMIT_SLACK)

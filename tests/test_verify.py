@@ -111,7 +111,9 @@ def _fields(m: verify.Measurement) -> dict:
 
 def _assert_same(a: verify.Measurement, b: verify.Measurement) -> None:
     for (key, x), y in zip(_fields(a).items(), _fields(b).values()):
-        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+        if isinstance(x, verify.Neighbours):
+            np.testing.assert_equal((x.before, x.previous, x.rest), (y.before, y.previous, y.rest), err_msg=key)
+        elif isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
             np.testing.assert_array_equal(x, y, err_msg=key)
         else:
             assert x == y or (x != x and y != y), key  # NaN residuals equal too
@@ -138,6 +140,13 @@ def test_measuring_in_chunks_gives_the_same_figures(monkeypatch):
                 _assert_same(verify.measure(robot, motion, motion.times, rows, 1e-12, **kw), whole)
                 _assert_same(verify.measure(robot, motion, other, rows, 1e-12, **kw), whole_other)
             _assert_same(given, whole_other)
+            for m in (whole, whole_other):  # the peaks kept are those of the speeds and accelerations
+                np.testing.assert_array_equal(m.speed_peaks, np.abs(m.speeds).max(axis=0, initial=0.0))
+                acc = m.accelerations
+                if len(acc):
+                    np.testing.assert_array_equal(m.acceleration_peaks, np.abs(acc).max(axis=0))
+                    np.testing.assert_array_equal(m.acceleration_peak_rows, np.abs(acc).argmax(axis=0))
+                assert len(m.acceleration_times) == len(acc)
             np.testing.assert_allclose(whole_other.timing_error, whole.timing_error, rtol=0, atol=1e-12)
 
 
@@ -157,17 +166,47 @@ def _reference_accelerations(times, rows, previous, rest):
 
 
 def test_accelerations_are_second_differences_with_the_neighbours():
+    """The accelerations of any block of rows (with the previous row and the rests as neighbours) are
+    those of the rows joined with their neighbours, to the bit; their peaks are numpy's max and argmax."""
     rng = np.random.default_rng(5)
     for n in (1, 2, 3, 10):
         times = np.cumsum(rng.uniform(0.01, 0.1, n)) + 1.0
         rows = rng.normal(size=(n, 7))
         for prev in (None, (0.5, rng.normal(size=7))):
-            for straddles in ((False, True) if prev is not None else (False,)):
-                i_t = np.concatenate(([prev[0]], times)) if straddles else times
-                i_q = np.vstack([prev[1], rows]) if straddles else rows
-                speeds = np.diff(i_q, axis=0) / np.diff(i_t)[:, None]
-                for rest in ((False, False), (True, False), (False, True), (True, True)):
-                    got = verify._accelerations(times, rows, speeds, straddles, prev, rest)
-                    want = _reference_accelerations(times, rows, prev, rest)
-                    np.testing.assert_array_equal(got[0], want[0])
-                    np.testing.assert_array_equal(got[1], want[1])
+            for rest in ((False, False), (True, False), (False, True), (True, True)):
+                near = verify.Neighbours(None, prev, rest)
+                want, want_t = _reference_accelerations(times, rows, prev, rest)
+                count = near.count(n)
+                assert count == len(want)
+                got, got_t = verify._accelerations(times, rows, near, 0, count)
+                np.testing.assert_array_equal(got, want)
+                np.testing.assert_array_equal(got_t, want_t)
+                np.testing.assert_array_equal(near.times(times)[1:-1], want_t)
+                for size in (1, 2, 3):
+                    blocks = [verify._accelerations(times, rows, near, a, min(a + size, count))[0]
+                              for a in range(0, count, size)]
+                    if blocks:
+                        np.testing.assert_array_equal(np.concatenate(blocks), want)
+                    peak, where = verify._peaks(blocks, 7)
+                    if len(want):
+                        np.testing.assert_array_equal(peak, np.abs(want).max(axis=0))
+                        np.testing.assert_array_equal(where, np.abs(want).argmax(axis=0))
+    table = rng.normal(size=(20, 3))
+    table[[4, 9], 1] = np.nan
+    table[[2, 12], 2] = 7.0  # a tie: the first row
+    peak, where = verify._peaks([table[:5], table[5:13], table[13:]], 3)
+    np.testing.assert_array_equal(peak, np.abs(table).max(axis=0))
+    np.testing.assert_array_equal(where, np.abs(table).argmax(axis=0))
+
+
+def test_speeds_of_any_block_are_the_differences_of_the_rows():
+    rng = np.random.default_rng(8)
+    rows = rng.normal(size=(9, 7))
+    before = rng.normal(size=7)
+    for first, joined in ((None, rows), (before, np.vstack([before, rows]))):
+        t = np.cumsum(rng.uniform(0.01, 0.1, len(joined)))
+        want = np.diff(joined, axis=0) / np.diff(t)[:, None]
+        for size in (1, 2, 5, 20):
+            got = np.concatenate([verify._speeds(t, rows, first, a, min(a + size, len(t) - 1))
+                                  for a in range(0, len(t) - 1, size)])
+            np.testing.assert_array_equal(got, want)
