@@ -101,8 +101,11 @@ def clik(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, m
 #: Largest joint step [rad] between rows that the analytic tracker may take before the
 #: segment is handed to CLIK instead (a branch swap or a jump near a singularity).
 ANALYTIC_MAX_STEP = 0.5
-#: Poses tracked at once by the closed-form solver (bounds its memory on long segments).
-ANALYTIC_CHUNK = 50_000
+#: Poses tracked at once by the closed-form solver (its temporaries stay in the cache); a doubt
+#: within a chunk hands the segment to CLIK from the chunk's first row.
+ANALYTIC_CHUNK = 8192
+#: Poses ahead of an unreachable one searched for the first the closed form reaches again.
+REACH_WINDOW = 50_000
 #: Pose error [m or rad] above which an analytic row is not trusted.
 ANALYTIC_POSE_TOLERANCE = 1e-9
 
@@ -119,7 +122,7 @@ def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, 
     nearest of its solutions to CLIK's row there). Any other doubt (a large step, a pose
     error) sends the rest of the segment to :func:`clik`. Long segments are tracked in
     chunks of :data:`ANALYTIC_CHUNK` poses (each starting at the previous chunk's last
-    row), which bounds the memory of the 8-branch solutions; ``targets`` may be a
+    row), which bounds the memory of its temporaries; ``targets`` may be a
     :class:`BaseTargets`, whose poses are then made a chunk at a time too. ``out`` (N, 6), when
     given, receives the joints (e.g. the arm's columns of the rows) and is the result's ``joints``.
     """
@@ -159,7 +162,7 @@ def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, 
             if good == len(part):
                 continue
             # the poses from k + 1 on are out of the closed form's reach: CLIK across them
-            ahead = targets[k + 1:min(n, k + 1 + ANALYTIC_CHUNK)]
+            ahead = targets[k + 1:min(n, k + 1 + REACH_WINDOW)]
             reach = np.isfinite(analytic.solve(ahead)).all(axis=2).any(axis=1)
             last = k + (int(np.argmax(reach)) if reach.any() else len(ahead))  # last row out of reach
             last += 1 if last < n - 1 else 0  # ... and the first one back in reach

@@ -63,6 +63,10 @@ class DegenerateArc(ValueError):
     """The arc's via is collinear with, or coincides with, the segment's endpoints."""
 
 
+#: Samples per block of the slerp's second term in :meth:`SegmentMotion.tcp_rotation_at`.
+ROTATION_CHUNK = 1 << 16
+
+
 @dataclass(frozen=True)
 class Primitive:
     """Position along a line or a circular arc as a function of s in [0, 1].
@@ -257,7 +261,9 @@ class SegmentMotion:
         r0 = self.rotation_start
         first, second = (r0 @ k).ravel(), (r0 @ k @ k).ravel()
         out = np.multiply.outer(np.sin(s * theta), first)
-        out += np.multiply.outer(1.0 - np.cos(s * theta), second)
+        turn = 1.0 - np.cos(s * theta)
+        for a in range(0, len(s), ROTATION_CHUNK):  # the second term a block at a time: no (N, 9) temporary
+            out[a:a + ROTATION_CHUNK] += np.multiply.outer(turn[a:a + ROTATION_CHUNK], second)
         out += r0.ravel()
         return out.reshape(len(s), 3, 3)
 
