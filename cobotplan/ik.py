@@ -144,7 +144,7 @@ def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, 
     while k < n - 1:
         b = min(n, k + ANALYTIC_CHUNK + 1)
         poses = targets[k:b]
-        part, _ = analytic.track(poses, q[k])
+        part = analytic.joints_along(poses, q[k])  # its steps are checked below
         filled = np.isfinite(part).all(axis=1)
         good = len(part) if filled.all() else int(np.argmin(filled))  # rows part[:good] reached
         trusted = good >= 1 and (crossed or np.allclose(part[0], q[k], atol=1e-9))

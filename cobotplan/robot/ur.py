@@ -497,6 +497,11 @@ class URKinematics:
             ValueError: ``T`` not of shape (N, 4, 4) with N >= 1, or ``q_start`` not six
                 finite numbers.
         """
+        q = self.joints_along(T, q_start)
+        return q, (float("nan") if not np.isfinite(q[0]).all() else _max_step(q))
+
+    def joints_along(self, T, q_start) -> np.ndarray:
+        """The joints (N, 6) [rad] of :meth:`track`, without their largest step (the same checks and errors)."""
         T = _check_poses(T)
         n = len(T)
         if n == 0:
@@ -504,7 +509,6 @@ class URKinematics:
         q_start = np.array(q_start, dtype=float)
         if q_start.shape != (6,) or not np.all(np.isfinite(q_start)):
             raise ValueError(f"q_start must be 6 finite joint angles, got {q_start!r}")
-
         out = np.full((n, 6), np.nan)
         sols0, s5_0 = self._solve(T[:1])
         near0 = s5_0 < TRACK_NEAR_SINGULAR_SIN
@@ -515,7 +519,7 @@ class URKinematics:
             cand = self._step_candidates(T[:1], q_start[5], sols0, near0)[0]
             pick = _nearest(cand, q_start)
             if pick < 0:
-                return out, float("nan")
+                return out
             out[0] = _unwrap_to(cand[pick], q_start)
         cand0 = self._step_candidates(T[:1], out[0, 5], sols0, near0)[0]
         branch = max(_nearest(cand0, out[0]), 0)
@@ -577,11 +581,11 @@ class URKinematics:
                     cand = self._step_candidates(T[j:j + 1], out[j - 1, 5], sols[i:i + 1], near[i:i + 1])[0]
                     pick = _nearest(cand, out[j - 1])
                 if pick < 0:
-                    return out, _max_step(out)
+                    return out
                 out[j] = _unwrap_to(cand[pick], out[j - 1])
                 branch = pick
             k = stop
-        return out, _max_step(out)
+        return out
 
     def _step_candidates(self, T: np.ndarray, q6_prev: float, sols: np.ndarray,
                          near: np.ndarray) -> np.ndarray:
