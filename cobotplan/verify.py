@@ -315,17 +315,18 @@ def _accelerations(times: np.ndarray, rows: np.ndarray, neighbours: Neighbours, 
     return np.diff(v, axis=0) / (0.5 * (acc_t[2:] - acc_t[:-2]))[:, None], acc_t[1:-1]
 
 
-def _peaks(blocks, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per column, the largest |x| of consecutive blocks (m, width) of a table, and its row (the
-    first such; NaN counts as the largest, as with numpy's max and argmax)."""
-    peak, where, start = np.zeros(width), np.zeros(width, dtype=np.int64), 0
+def _peaks(blocks, width: int, rows: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """Per column, the largest |x| of consecutive blocks (m, width) of a table, and (with ``rows``)
+    its row, the first such (NaN counts as the largest, as with numpy's max and argmax)."""
+    peak, where, start = np.zeros(width), np.zeros(width, dtype=np.int64) if rows else None, 0
     for block in blocks:
         if len(block):
             size = np.abs(block)
-            top, at = size.max(axis=0), size.argmax(axis=0)
-            better = (top > peak) | (np.isnan(top) & ~np.isnan(peak))
+            top = size.max(axis=0)
+            if where is not None:
+                better = (top > peak) | (np.isnan(top) & ~np.isnan(peak))
+                where = np.where(better, start + size.argmax(axis=0), where)
             peak = np.maximum(peak, top)
-            where = np.where(better, start + at, where)
         start += len(block)
     return peak, where
 
@@ -420,7 +421,7 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
     neighbours = Neighbours(i_rows[0] if len(i_rows) > len(rows) else None, previous, rest)
     width = rows.shape[1]
     speed_peaks, _ = _peaks((_speeds(i_times, rows, neighbours.before, a, min(a + MEASURE_CHUNK, len(i_times) - 1))
-                             for a in range(0, len(i_times) - 1, MEASURE_CHUNK)), width)
+                             for a in range(0, len(i_times) - 1, MEASURE_CHUNK)), width, rows=False)
     count = neighbours.count(n)
     acceleration_peaks, acceleration_peak_rows = _peaks(
         (_accelerations(times, rows, neighbours, a, min(a + MEASURE_CHUNK, count))[0]
