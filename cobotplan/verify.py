@@ -380,8 +380,10 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
     for a in range(0, n, MEASURE_CHUNK):
         b = min(n, a + MEASURE_CHUNK)
         part = slice(a, b)
-        in_base = flange[part] if flange is not None else robot.analytic.forward(rows[part, motion.axes:]) \
-            if closed else None
+        if flange is not None:
+            in_base = flange[part]
+        else:
+            in_base = robot.analytic.forward(rows[part, motion.axes:]) if closed else None
         poses = robot.flange_poses_world(rows[part], in_base)
         world, rotations = poses[:, :3, 3], poses[:, :3, :3]
         # the taught path and timing are the TCP's
