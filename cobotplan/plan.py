@@ -23,7 +23,7 @@ from .bounds import WAYPOINT_TOLERANCE
 from .cart import CartProblem, Guess, SegmentLaw, SegmentProblem, solve
 from .errors import InputError, InputProblem
 from .findings import Finding, Reason, first_reason
-from .ik import IKResult, base_targets, joint_rates
+from .ik import BaseTargets, IKResult, base_targets, joint_rates
 from .ik import solve as solve_ik
 from .motion import DegenerateArc, SegmentMotion, reversed_half_turn, segment_motion
 from .program import METHODS, Program
@@ -69,7 +69,11 @@ class Trajectory:
 
 def join_segments(rows: list[tuple[np.ndarray, np.ndarray]], joint_names: tuple[str, ...],
                   cart_names: tuple[str, ...] = ("cart",)) -> Trajectory:
-    """Concatenate per-segment (times, joints) arrays, sharing each waypoint row once."""
+    """Concatenate per-segment (times, joints) arrays, sharing each waypoint row once (one segment's
+    arrays are taken as they are)."""
+    if len(rows) == 1:  # one segment: its own arrays
+        t, q = rows[0]
+        return Trajectory(t, q, joint_names, (0, len(t) - 1), cart_names)
     times, joints, marks = [rows[0][0][:1]], [rows[0][1][:1]], [0]
     for t, q in rows:
         times.append(t[1:])
@@ -280,22 +284,22 @@ def _segment_rows(program: Program, robot: Robot, problem: CartProblem, law, j: 
     found = law.segments[j]
     if isinstance(found, Finding):
         return SegmentPlan(motion, segment, findings=(found,), seconds=time.perf_counter() - started)
+    joints = np.empty((len(motion.times), motion.axes + 6))  # the rows: the cart's axes, then the arm
+    joints[:, :motion.axes] = np.reshape(found.positions, (len(joints), -1))
     if found.arm is not None:  # the method moved the arm itself
-        ik = IKResult(found.arm, found.arm_error, 0, 0, 0.0, law.method)
+        joints[:, motion.axes:] = found.arm
+        ik = IKResult(joints[:, motion.axes:], found.arm_error, 0, 0, 0.0, law.method)
         residual = math.nan
-    else:
-        ik = solve_ik(robot, base_targets(robot, motion.positions, motion.rotations, found.positions),
-                      motion.arm_start)
+    else:  # the IK writes the rows' arm columns
+        ik = solve_ik(robot, BaseTargets(robot, motion.positions, motion.rotations, found.positions),
+                      motion.arm_start, out=joints[:, motion.axes:])
         residual = ik.max_pose_error
     steps(f"segment {motion.index}: measuring")
-    joints = np.column_stack([found.positions, ik.joints])
     if float(np.max(np.abs(joints[-1] - motion.q_end))) <= WAYPOINT_TOLERANCE:
         joints[-1] = motion.q_end  # the row at the waypoint is the taught configuration
-        if ik.flange is not None:
-            ik.flange[-1] = robot.analytic.forward(motion.arm_end[None])[0]
     m = measure(robot, motion, motion.times, joints, residual, previous,
                 cart_at=lambda t, law=found: law.at(t)[0], rest=(j == 0, j == len(problem.motions) - 1),
-                flange=ik.flange, bands=(problem.wrist, problem.elbow))
+                bands=(problem.wrist, problem.elbow))
     findings_ = findings(m, Bounds.of(program), robot, motion, law.method)
     steps(f"segment {motion.index + 1}: inverse kinematics" if j + 1 < len(problem.motions) else "planned")
     return SegmentPlan(motion, segment, found, ik, joints, m, tuple(findings_), time.perf_counter() - started)
@@ -510,9 +514,11 @@ def _at_rate(program: Program, robot: Robot, segments: list[SegmentPlan], rate: 
         x, x_rate = law.at(merged)
         x[0], x[-1] = motion.cart_start, motion.cart_end
         positions, rotations = motion.pose_at(merged)
-        ik = solve_ik(robot, base_targets(robot, positions, rotations, x), motion.arm_start)
+        solved = np.empty((len(merged), motion.axes + 6))  # the cart's axes, then the arm the IK writes
+        solved[:, :motion.axes] = np.reshape(x, (len(merged), -1))
+        ik = solve_ik(robot, BaseTargets(robot, positions, rotations, x), motion.arm_start,
+                      out=solved[:, motion.axes:])
         steps(f"segment {j} at {rate:g} Hz: measuring")
-        solved = np.column_stack([x, ik.joints])
         where = np.empty(len(merged), dtype=int)
         where[order] = np.arange(len(merged))
         new_idx = where[len(motion.times):]
@@ -528,14 +534,15 @@ def _at_rate(program: Program, robot: Robot, segments: list[SegmentPlan], rate: 
         # (at the waypoints' exact times, which the grid times match within GRID_TOLERANCE)
         if start_row:
             m_times, m_rows = np.concatenate(([lo_t], seg_times)), np.vstack([motion.q_start, seg_rows])
+            m_idx = np.concatenate(([0], new_idx))  # their places in the merged grid
         else:
-            m_times, m_rows = seg_times.copy(), seg_rows
+            m_times, m_rows, m_idx = seg_times.copy(), seg_rows, new_idx
         if closing:
-            m_times[-1] = hi_t
+            m_times[-1] = hi_t  # the merged grid's last time (the segment's end)
         if len(m_times):
             m = measure(robot, motion, m_times, m_rows, ik.max_pose_error, previous, (solved[0], solved[-1]),
                         lambda t, law=law: law.at(t)[0], rest=(j == 1, last),
-                        bands=(bounds.wrist, bounds.elbow))
+                        bands=(bounds.wrist, bounds.elbow), law_poses=(positions[m_idx], rotations[m_idx]))
             measurements.append(m)
             found += findings(m, bounds, robot, motion, method, finer="use a higher rate")
             previous = ((float(m_times[-2]), m_rows[-2]) if closing and len(m_times) > 1

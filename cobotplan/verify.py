@@ -27,11 +27,12 @@ from .bounds import (
     SPEED_SLACK,
     WAYPOINT_TOLERANCE,
 )
-from .cart.region import clearance_between
+from .cart.region import clearance_between, dense_substeps
 from .findings import Finding, Reason
 from .motion import SegmentMotion
 from .program import Program
 from .robot import Robot
+from .robot.model import VECTORISED_ROWS
 
 
 @dataclass(frozen=True)
@@ -84,10 +85,11 @@ class Measurement:
         path_error: The TCP's distance from the taught primitive [m] (n,).
         timing_error: The TCP's distance from the motion law's point at the row's time [m] (n,).
         orientation_error: Angle between the flange's orientation and the motion law's [rad] (n,).
-        speeds: Per row interval, signed speed of every axis [m/s, rad/s].
-        accelerations: Signed acceleration of every axis at the rows that have a neighbour on
-            both sides (the row before the segment included when given) [m/s², rad/s²].
-        acceleration_times: Their times [s].
+        neighbours: The rows around ``rows`` that the speeds and accelerations are taken with
+            (the row before the segment, the rests at the program's ends).
+        speed_peaks: Per axis, its largest speed between rows, |speeds| (axes + 6,) [m/s, rad/s].
+        acceleration_peaks: Per axis, its largest acceleration, |accelerations| (axes + 6,) [m/s², rad/s²].
+        acceleration_peak_rows: Per axis, where in ``accelerations`` that is (the first such) (axes + 6,).
         start_error, end_error: |q - q_taught| at the segment's first and last waypoint (axes + 6,), or
             None when that waypoint has no row on the grid.
         ik_residual: The inverse kinematics' largest residual [m or rad] (NaN when the arm's rows
@@ -110,9 +112,10 @@ class Measurement:
     path_error: np.ndarray
     timing_error: np.ndarray
     orientation_error: np.ndarray
-    speeds: np.ndarray
-    accelerations: np.ndarray
-    acceleration_times: np.ndarray
+    neighbours: Neighbours
+    speed_peaks: np.ndarray
+    acceleration_peaks: np.ndarray
+    acceleration_peak_rows: np.ndarray
     start_error: np.ndarray | None
     end_error: np.ndarray | None
     ik_residual: float
@@ -176,23 +179,50 @@ class Measurement:
         return np.abs(self.speeds[:, self.axes:]) / self.speed_limit
 
     @property
+    def speeds(self) -> np.ndarray:
+        """Per row interval of ``between_times``, signed speed of every axis [m/s, rad/s] (computed
+        from the rows on each access; the measurement keeps only :attr:`speed_peaks`)."""
+        return _speeds(self.between_times, self.rows, self.neighbours.before, 0, len(self.between_times) - 1)
+
+    @property
+    def accelerations(self) -> np.ndarray:
+        """Signed acceleration of every axis at the rows that have a neighbour on both sides (the row
+        before the segment and the rests included) [m/s², rad/s²] (computed from the rows on each
+        access; the measurement keeps only its peaks)."""
+        return _accelerations(self.times, self.rows, self.neighbours, 0, self.neighbours.count(len(self.rows)))[0]
+
+    @property
+    def acceleration_times(self) -> np.ndarray:
+        """The times of :attr:`accelerations` [s]."""
+        return self.neighbours.times(self.times)[1:-1]
+
+    @property
+    def joint_speed_ratios(self) -> np.ndarray:
+        """Per arm joint, its largest speed over its limit (6,) (the column maxima of :attr:`speed_ratio`)."""
+        return self.speed_peaks[self.axes:] / self.speed_limit
+
+    @property
     def max_joint_speed_ratio(self) -> float:
-        return float(self.speed_ratio.max(initial=0.0))
+        return float(self.joint_speed_ratios.max(initial=0.0))
 
     @property
     def fastest_joint(self) -> str:
-        ratio = self.speed_ratio
-        return self.joint_names[int(np.argmax(ratio.max(axis=0)))] if len(ratio) else self.joint_names[0]
+        return self.joint_names[int(np.argmax(self.joint_speed_ratios))] if len(self.between_times) > 1 \
+            else self.joint_names[0]
 
     @property
     def cart_speeds(self) -> np.ndarray:
         """Per axis, its largest speed between rows [m/s] (axes,)."""
-        return np.abs(self.speeds[:, :self.axes]).max(axis=0, initial=0.0)
+        return self.speed_peaks[:self.axes]
 
     @property
     def cart_accelerations(self) -> np.ndarray:
         """Per axis, its largest acceleration at the rows [m/s²] (axes,)."""
-        return np.abs(self.accelerations[:, :self.axes]).max(axis=0, initial=0.0)
+        return self.acceleration_peaks[:self.axes]
+
+    def acceleration_peak(self, axis: int) -> float:
+        """The time [s] of axis ``axis``'s largest acceleration."""
+        return float(self.neighbours.times(self.times)[1 + int(self.acceleration_peak_rows[axis])])
 
     @property
     def max_cart_speed(self) -> float:
@@ -211,6 +241,96 @@ class Measurement:
         return float(np.abs(steps[:, 0]).sum() if self.axes == 1 else np.hypot(*steps.T).sum())
 
 
+@dataclass(frozen=True, eq=False)
+class Neighbours:
+    """The rows a segment's speeds and accelerations are taken with, besides its own.
+
+    Attributes:
+        before: The row before the segment (axes + 6,) when its interval is one of the segment's
+            (it straddles the segment's start waypoint), else None.
+        previous: (time, row) of the row before the first one (the previous segment's), or None.
+        rest: Whether the robot stands still before the first row and after the last: the same
+            row one interval before (after) is then a neighbour.
+    """
+
+    before: np.ndarray | None
+    previous: tuple[float, np.ndarray] | None
+    rest: tuple[bool, bool]
+
+    def around(self, times: np.ndarray, rows: np.ndarray
+               ) -> tuple[list[tuple[float, np.ndarray]], list[tuple[float, np.ndarray]]]:
+        """(time, row) of the neighbours before the rows and after them, in order."""
+        front = [] if self.previous is None else [(float(self.previous[0]), np.asarray(self.previous[1], float))]
+        if len(times) > 1 and self.rest[0]:  # from rest: the same row one interval before
+            front.insert(0, (2.0 * times[0] - times[1], rows[0]))
+        back = [(2.0 * times[-1] - times[-2], rows[-1])] if len(times) > 1 and self.rest[1] else []
+        return front, back
+
+    def times(self, times: np.ndarray) -> np.ndarray:
+        """The times of the rows with their neighbours, in order [s]."""
+        front, back = self.around(times, times[:, None])
+        return np.concatenate(([t for t, _ in front], times, [t for t, _ in back]))
+
+    def count(self, n: int) -> int:
+        """The number of accelerations of ``n`` rows with these neighbours."""
+        k = n + (self.previous is not None) + (n > 1 and self.rest[0]) + (n > 1 and self.rest[1])
+        return max(k - 2, 0)
+
+
+def _speeds(between_times: np.ndarray, rows: np.ndarray, before: np.ndarray | None, a: int, b: int) -> np.ndarray:
+    """The speeds of row intervals a..b - 1 of ``between_times`` [m/s, rad/s]: (rows[i + 1] - rows[i]) /
+    (t[i + 1] - t[i]) over the rows, preceded by ``before`` when given."""
+    if before is None:
+        q = rows[a:b + 1]
+    else:
+        q = rows[a - 1:b] if a > 0 else np.vstack([before, rows[:b]])
+    speeds = np.diff(q, axis=0)
+    speeds /= np.diff(between_times[a:b + 1])[:, None]
+    return speeds
+
+
+def _accelerations(times: np.ndarray, rows: np.ndarray, neighbours: Neighbours, a: int, b: int
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Accelerations a..b - 1 of the rows with their neighbours, and their times: the second
+    differences (v(i + 1) - v(i)) / ((t(i + 2) - t(i)) / 2) of the speeds v between consecutive ones."""
+    front, back = neighbours.around(times, rows)
+    h, n = len(front), len(rows)
+    lo, hi = a, b + 2  # the rows (with neighbours) these accelerations take
+    parts_t, parts_q = [], []
+    for t, q in front[lo:min(hi, h)]:
+        parts_t.append([t])
+        parts_q.append(q[None])
+    r0, r1 = max(lo - h, 0), min(hi - h, n)
+    if r1 > r0:
+        parts_t.append(times[r0:r1])
+        parts_q.append(rows[r0:r1])
+    for t, q in back[max(lo - h - n, 0):max(hi - h - n, 0)]:
+        parts_t.append([t])
+        parts_q.append(q[None])
+    acc_t = np.concatenate(parts_t) if parts_t else np.zeros(0)
+    if len(acc_t) <= 2:
+        return np.zeros((0, rows.shape[1])), np.zeros(0)
+    acc_q = np.concatenate(parts_q) if len(parts_q) > 1 else parts_q[0]
+    v = np.diff(acc_q, axis=0) / np.diff(acc_t)[:, None]
+    return np.diff(v, axis=0) / (0.5 * (acc_t[2:] - acc_t[:-2]))[:, None], acc_t[1:-1]
+
+
+def _peaks(blocks, width: int, rows: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """Per column, the largest |x| of consecutive blocks (m, width) of a table, and (with ``rows``)
+    its row, the first such (NaN counts as the largest, as with numpy's max and argmax)."""
+    peak, where, start = np.zeros(width), np.zeros(width, dtype=np.int64) if rows else None, 0
+    for block in blocks:
+        if len(block):
+            size = np.abs(block)
+            top = size.max(axis=0)
+            if where is not None:
+                better = (top > peak) | (np.isnan(top) & ~np.isnan(peak))
+                where = np.where(better, start + size.argmax(axis=0), where)
+            peak = np.maximum(peak, top)
+        start += len(block)
+    return peak, where
+
+
 def cart_columns(rows: np.ndarray) -> np.ndarray:
     """The cart's columns of configurations (n, axes + 6): (n,) on one axis, (n, axes) on more
     (the shapes :class:`~cobotplan.robot.Robot` takes)."""
@@ -222,7 +342,8 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
             ik_residual: float = math.nan, previous: tuple[float, np.ndarray] | None = None,
             waypoint_rows: tuple[np.ndarray | None, np.ndarray | None] | None = None,
             cart_at=None, rest: tuple[bool, bool] = (False, False), flange: np.ndarray | None = None,
-            bands: tuple[float, float] = (0.0, 0.0)) -> Measurement:
+            bands: tuple[float, float] = (0.0, 0.0),
+            law_poses: tuple[np.ndarray, np.ndarray] | None = None) -> Measurement:
     """Measure one segment's rows ``rows`` (n, axes + 6) at ``times`` [s] (any grid inside the segment).
 
     Args:
@@ -241,22 +362,50 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
             (each row's forward kinematics is then not computed again).
         bands: The program's wrist and elbow bands [rad] (0: none), which decide where the arm
             is checked between dense rows.
+        law_poses: The motion law's flange positions (n, 3) [m] and orientations (n, 3, 3) at
+            ``times``, when already computed (by default the motion's samples on its own grid,
+            else :meth:`~cobotplan.motion.SegmentMotion.pose_at`).
     """
     times = np.asarray(times, dtype=float)
     rows = np.asarray(rows, dtype=float)
-    poses = robot.flange_poses_world(rows, flange)
-    world, rotations = poses[:, :3, 3], poses[:, :3, :3]
-    # the taught path and timing are the TCP's
-    tool = world if motion.tcp is None else world + np.einsum("nij,j->ni", rotations, motion.tcp[:3, 3])
+    n = len(rows)
     cart = cart_columns(rows)
-    clearance = robot.clearance(world, cart)
-    if times is motion.times:  # the planner's own grid: the motion law's samples
-        law_positions, law_rotations = motion.positions, motion.rotations
-    else:
-        law_positions, law_rotations = motion.pose_at(times)
+    # the figures of each row, from its forward kinematics, MEASURE_CHUNK rows at a time
+    clearance, path_error, timing_error, orientation_error = (np.empty(n) for _ in range(4))
+    ur = robot.analytic is not None
+    values, gap, arm_lost = (np.empty((n, 2)), np.empty(n), np.empty(n, bool)) if ur else (None, None, None)
+    own_grid = times is motion.times  # the planner's own grid: the motion law's samples
+    # one FK for all the rows, whatever the chunks (the closed form on many rows, as flange_poses_world)
+    closed = flange is None and robot.analytic is not None and n > VECTORISED_ROWS
+    for a in range(0, n, MEASURE_CHUNK):
+        b = min(n, a + MEASURE_CHUNK)
+        part = slice(a, b)
+        if flange is not None:
+            in_base = flange[part]
+        else:
+            in_base = robot.analytic.forward(rows[part, motion.axes:]) if closed else None
+        poses = robot.flange_poses_world(rows[part], in_base)
+        world, rotations = poses[:, :3, 3], poses[:, :3, :3]
+        # the taught path and timing are the TCP's
+        tool = world if motion.tcp is None else world + np.einsum("nij,j->ni", rotations, motion.tcp[:3, 3])
+        clearance[part] = robot.clearance(world, cart[part])
+        if law_poses is not None:
+            law_positions, law_rotations = law_poses[0][part], law_poses[1][part]
+        elif own_grid:
+            law_positions, law_rotations = motion.positions[part], motion.rotations[part]
+        else:
+            law_positions, law_rotations = motion.pose_at(times[part])
+        difference = (rotations - law_rotations).reshape(b - a, 9)
+        chord = np.sqrt(np.einsum("ni,ni->n", difference, difference)) / (2.0 * np.sqrt(2.0))
+        orientation_error[part] = 2.0 * np.arcsin(np.minimum(chord, 1.0))
+        path_error[part] = motion.primitive.distance(tool)
+        timing_error[part] = np.linalg.norm(tool - _tcp_law(motion, times[part], law_positions), axis=1)
+        if ur:
+            values[part], gap[part], arm_lost[part] = arm_at_rows(robot, motion, poses, rows[part])
+        del poses, world, rotations, tool, difference
     # Row intervals: the segment's own, and the one from the row before it when that one
     # straddles the segment's start waypoint (a waypoint between two rows of a rate grid).
-    between = clearance_between(motion, robot.axis_xy, times, cart, cart_at)
+    between = _clearance_between(motion, robot.axis_xy, times, cart, cart_at)
     i_times, i_rows = times, rows
     if previous is not None and len(times) and times[0] > motion.t0:
         (t_prev, q_prev), t0 = previous, motion.t0
@@ -271,29 +420,16 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
         chord = np.hypot(*(p_wp - p_prev))  # the previous segment's piece, taken straight
         between = np.concatenate(([min(math.sqrt(max(near**2 - 0.25 * chord**2, 0.0)), before[0])], between))
         i_times, i_rows = np.concatenate(([t_prev], times)), np.vstack([q_prev, rows])
-    speeds = np.diff(i_rows, axis=0) / np.diff(i_times)[:, None]
-    acc_t, acc_q = times, rows
-    if previous is not None:
-        acc_t = np.concatenate(([previous[0]], times))
-        acc_q = np.vstack([previous[1], rows])
-    if len(times) > 1 and rest[0]:
-        acc_t = np.concatenate(([2.0 * times[0] - times[1]], acc_t))
-        acc_q = np.vstack([rows[:1], acc_q])
-    if len(times) > 1 and rest[1]:
-        acc_t = np.concatenate((acc_t, [2.0 * times[-1] - times[-2]]))
-        acc_q = np.vstack([acc_q, rows[-1:]])
-    if len(acc_t) > 2:
-        v = np.diff(acc_q, axis=0) / np.diff(acc_t)[:, None]
-        accelerations = np.diff(v, axis=0) / (0.5 * (acc_t[2:] - acc_t[:-2]))[:, None]
-        acceleration_times = acc_t[1:-1]
-    else:
-        accelerations, acceleration_times = np.zeros((0, rows.shape[1])), np.zeros(0)
-    difference = (rotations - law_rotations).reshape(len(rows), 9)
-    chord = np.sqrt(np.einsum("ni,ni->n", difference, difference)) / (2.0 * np.sqrt(2.0))
-    del difference
-    arm_between = arm_lost = None
-    if robot.analytic is not None:
-        values, gap, arm_lost = arm_at_rows(robot, motion, poses, rows)
+    neighbours = Neighbours(i_rows[0] if len(i_rows) > len(rows) else None, previous, rest)
+    width = rows.shape[1]
+    speed_peaks, _ = _peaks((_speeds(i_times, rows, neighbours.before, a, min(a + MEASURE_CHUNK, len(i_times) - 1))
+                             for a in range(0, len(i_times) - 1, MEASURE_CHUNK)), width, rows=False)
+    count = neighbours.count(n)
+    acceleration_peaks, acceleration_peak_rows = _peaks(
+        (_accelerations(times, rows, neighbours, a, min(a + MEASURE_CHUNK, count))[0]
+         for a in range(0, count, MEASURE_CHUNK)), width)
+    arm_between = None
+    if ur:
         if not ik_residual <= IK_RESIDUAL_TOLERANCE:  # rows off the motion law: ask at the law's own poses
             arm_lost = _taught_branch(robot, motion, times, cart)[1]
         if len(i_rows) > len(rows):  # the previous segment's row
@@ -307,15 +443,31 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
     return Measurement(
         segment=motion.index, joint_names=robot.joint_names, times=times, rows=rows,
         clearance=clearance, clearance_between=between, between_times=i_times,
-        path_error=motion.primitive.distance(tool),
-        timing_error=np.linalg.norm(tool - _tcp_law(motion, times, law_positions), axis=1),
-        orientation_error=2.0 * np.arcsin(np.minimum(chord, 1.0)),
-        speeds=speeds, accelerations=accelerations, acceleration_times=acceleration_times,
+        path_error=path_error, timing_error=timing_error, orientation_error=orientation_error,
+        neighbours=neighbours, speed_peaks=speed_peaks, acceleration_peaks=acceleration_peaks,
+        acceleration_peak_rows=acceleration_peak_rows,
         start_error=None if start is None else np.abs(start - motion.q_start),
         end_error=None if end is None else np.abs(end - motion.q_end),
         ik_residual=float(ik_residual), speed_limit=robot.velocity_limit, arm_between=arm_between,
         arm_lost=arm_lost,
     )
+
+
+#: Rows whose figures :func:`measure` computes at a time (bounds the pose stacks held in memory).
+MEASURE_CHUNK = 1 << 16
+
+
+def _clearance_between(motion: SegmentMotion, axis_xy: np.ndarray, times: np.ndarray, cart: np.ndarray,
+                       cart_at) -> np.ndarray:
+    """:func:`~cobotplan.cart.region.clearance_between` of every row interval, :data:`MEASURE_CHUNK`
+    intervals at a time with the sub-intervals of the whole (the same bounds, less memory)."""
+    n = len(times) - 1
+    if n <= MEASURE_CHUNK:
+        return clearance_between(motion, axis_xy, times, cart, cart_at)
+    sub = dense_substeps(n)
+    return np.concatenate([clearance_between(motion, axis_xy, times[a:a + MEASURE_CHUNK + 1],
+                                             cart[a:a + MEASURE_CHUNK + 1], cart_at, sub)
+                           for a in range(0, n, MEASURE_CHUNK)])
 
 
 #: Points per row interval at which the arm's reach and bands are checked between rows.
@@ -481,10 +633,9 @@ def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion
                 f"{limit} of {vmax:g} m/s")
         limit = "cart.max_acceleration" if axes == 1 else "its cart.max_acceleration"
         if amax and m.cart_accelerations[i] > amax + ACCELERATION_SLACK:
-            k = int(np.argmax(np.abs(m.accelerations[:, i])))
+            when = m.acceleration_peak(i)
             add(Reason.CART_LIMITS, f"{who} accelerates at {m.cart_accelerations[i]:.4f} m/s^2 at t = "
-                f"{m.acceleration_times[k]:.3f} s, over {limit} = {amax:g} m/s^2",
-                float(m.acceleration_times[k]))
+                f"{when:.3f} s, over {limit} = {amax:g} m/s^2", when)
     if m.max_joint_speed_ratio > 1 + SPEED_SLACK:
         add(Reason.JOINT_LIMITS, f"{m.fastest_joint} moves at {m.max_joint_speed_ratio:.2f} times its speed limit")
     outside = (arm < robot.lower - JOINT_LIMIT_SLACK) | (arm > robot.upper + JOINT_LIMIT_SLACK)

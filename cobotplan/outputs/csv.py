@@ -21,6 +21,8 @@ rad). Two options extend it for controllers:
 
 Numbers are written with :data:`NUMBER` (``%.12g``), :data:`CHUNK_ROWS` rows at a time, so
 that a million rows go to the file as they are formatted (:func:`csv_chunks`, :func:`write_atomic`).
+The text is made by numpy a block at a time (:func:`format_rows`), the same characters as
+Python's ``%`` formatting, which writes the few numbers the vectorised path leaves to it.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from __future__ import annotations
 import os
 import tempfile
 from collections.abc import Iterable, Iterator
+from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -48,6 +51,8 @@ NUMBER = "%.12g"
 NUMBER_RELATIVE_ERROR = 5e-12
 #: Rows formatted at a time (bounds the text held in memory).
 CHUNK_ROWS = 20_000
+#: Numbers :func:`format_rows` formats in one vectorised pass (its temporaries stay in the cache).
+FORMAT_NUMBERS = 1 << 15
 
 
 def csv_chunks(traj: Trajectory, velocities: bool | np.ndarray = False, units: str = "si",
@@ -88,8 +93,145 @@ def csv_chunks(traj: Trajectory, velocities: bool | np.ndarray = False, units: s
 def format_rows(table: np.ndarray) -> str:
     """CSV lines of a table (N, columns) of numbers, each written with :data:`NUMBER` (-0.0 as 0)."""
     table = np.asarray(table, dtype=float) + 0.0  # + 0.0: -0.0 is written 0
-    line = ",".join([NUMBER] * table.shape[1]) + "\n"
-    return (line * len(table)) % tuple(table.ravel().tolist())
+    if table.size == 0:
+        return "\n" * len(table)
+    seps = np.full(table.shape[1], ord(","), np.uint8)
+    seps[-1] = ord("\n")
+    rows = max(1, FORMAT_NUMBERS // table.shape[1])
+    block = np.tile(seps, min(rows, len(table)))
+    return b"".join(_format_g12(table[a:a + rows].ravel(), block[:table[a:a + rows].size])
+                    for a in range(0, len(table), rows)).decode("ascii")
+
+
+def _format_percent(values: np.ndarray, seps: np.ndarray) -> bytes:
+    """Each value written with :data:`NUMBER` by Python, followed by its separator byte."""
+    parts = [NUMBER % v + chr(c) for v, c in zip(values.tolist(), seps.tolist())]
+    return "".join(parts).encode("ascii")
+
+
+#: Significant digits of :data:`NUMBER`, which :func:`_format_g12` writes without Python's formatting.
+_DIGITS = 12
+#: Decimal exponents E (of the leading digit) it formats itself: 10^(11 - E) or 10^(E - 11) is an
+#: exact double there, so the value scaled to 12 integer digits is off by at most half an ulp.
+_EXPONENTS = (-11, 33)
+#: A scaled value this close to a half [units of the 12th digit] goes to Python (more than the
+#: scaling's error: its rounding is then unambiguous); exact ties are among them.
+_HALF_MARGIN = 2.0 ** -11
+_POW10 = 10.0 ** np.arange(23)
+
+
+@cache
+def _texts() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Byte tables the vectorised formatter writes with (0 bytes are dropped), built on first use:
+
+    - groups (250_000, 5): row ``((r * 5 + keep) * 2 + point) * 10_000 + g`` is the four digits of
+      g (0000..9999) cut to their first ``keep``, with, when r < 4, a slot after digit r that is
+      the point if ``point``;
+    - heads (10, 6): row ``5 * negative + k`` is the sign, then for k < 4 "0." and k zeros;
+    - tails (70, 4): row ``E + 35`` is "e-XX" / "e+XX" for the decimal exponent E, row 0 nothing;
+    - zeros (10_000,): the trailing zeros of g (four for 0).
+    """
+    g = np.arange(10_000)
+    digits = (g[:, None] // np.array([1000, 100, 10, 1]) % 10 + ord("0")).astype(np.uint8)
+    groups = np.zeros((5, 5, 2, 10_000, 5), np.uint8)
+    for keep in range(5):
+        kept = digits * (np.arange(4) < keep).astype(np.uint8)
+        for r in range(5):
+            for point in range(2):
+                if r == 4:
+                    groups[r, keep, point, :, :4] = kept
+                else:
+                    groups[r, keep, point, :, :r + 1] = kept[:, :r + 1]
+                    groups[r, keep, point, :, r + 1] = ord(".") if point else 0
+                    groups[r, keep, point, :, r + 2:] = kept[:, r + 1:]
+    heads = np.zeros((10, 6), np.uint8)
+    for negative in range(2):
+        for k in range(5):
+            text = ("-" if negative else "") + ("0." + "0" * k if k < 4 else "")
+            heads[5 * negative + k, :len(text)] = list(text.encode())
+    tails = np.zeros((70, 4), np.uint8)
+    for exponent in range(-34, 35):
+        if exponent:
+            tails[exponent + 35] = list(f"e{exponent:+03d}".encode())
+    zeros = sum((g % 10**k == 0).astype(np.int8) for k in range(1, 5))
+    return groups.reshape(-1, 5), heads, tails, zeros
+
+
+def _format_g12(values: np.ndarray, seps: np.ndarray) -> bytes:
+    """``NUMBER % v`` (``%.12g``) of every value (-0.0 already 0) followed by its separator byte
+    ``seps``, as ASCII: vectorised, in columns of bytes where an empty byte (0) is dropped.
+
+    Each value is scaled to 12 integer digits D and a decimal exponent E; %g then writes fixed
+    notation for -4 <= E < 12, else d.ddde+XX, with trailing zeros (and a bare point) removed.
+    The digits are written four at a time from :func:`_texts`. Values outside
+    :data:`_EXPONENTS`, not finite, or whose rounding to 12 digits is within :data:`_HALF_MARGIN`
+    of a tie are written by Python."""
+    if NUMBER != "%.12g":  # the columns below are %.12g's
+        return _format_percent(values, seps)
+    texts, heads, tails, zeros = _texts()
+    a = np.abs(values)
+    n = len(a)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        e = np.floor(np.log10(a))  # -inf at 0, NaN at NaN
+        fast = (e >= _EXPONENTS[0]) & (e <= _EXPONENTS[1])
+        e = np.where(fast, e, 0.0).astype(np.int64)
+        d = np.zeros(n)
+        todo = None  # first all values, then those whose exponent was one off
+        for _ in range(3):  # log10's exponent is off by one at most
+            part = slice(None) if todo is None else todo
+            ee, aa = e[part], a[part]
+            up = 11 - ee
+            y = np.where(up >= 0, aa * _POW10[np.clip(up, 0, 22)], aa / _POW10[np.clip(-up, 0, 22)])
+            r = np.rint(y)
+            off = (y < 1e11) | (r > 1e12)  # E one too large, one too small
+            carry = r == 1e12  # rounds up to the next power of ten
+            r[carry] = 1e11
+            tie = ~off & (np.abs(y - np.floor(y) - 0.5) <= _HALF_MARGIN)
+            d[part] = r
+            e[part] = ee + carry - (y < 1e11) + (r > 1e12)
+            if todo is None:
+                fast &= ~tie
+                todo = np.flatnonzero(fast & off)
+            else:
+                fast[todo[tie]] = False
+                todo = todo[off]
+            fast[todo] &= (e[todo] >= _EXPONENTS[0]) & (e[todo] <= _EXPONENTS[1])
+            if not todo.size:
+                break
+    fast[todo] = False
+    zero = a == 0.0  # written "0": D = 0, E = 0
+    fast |= zero
+    d = np.where(fast & ~zero, d, 0.0).astype(np.int64)
+    e = np.where(fast & ~zero, e, 0).astype(np.int32)
+
+    groups = [(d // 100_000_000).astype(np.int32), (d // 10_000 % 10_000).astype(np.int32),
+              (d % 10_000).astype(np.int32)]
+    trailing = np.where(groups[2] != 0, zeros[groups[2]],
+                        np.where(groups[1] != 0, 4 + zeros[groups[1]], 8 + zeros[groups[0]]))
+    significant = np.maximum(_DIGITS - trailing, 1)
+    fixed = (e >= -4) & (e < _DIGITS)
+    small = fixed & (e < 0)  # 0.000ddd: "0." and -E - 1 zeros before the digits
+    point = np.where(fixed, np.where(small, -8, e), 0)  # the digit the point follows (-8: none)
+    written = np.maximum(significant, point + 1)
+    shown = (significant > point + 1) & ~small
+    exponential = ~fixed
+    head = 5 * (values < 0) + np.where(small, -e - 1, 4)
+    pieces = [np.take(heads, head, axis=0)]
+    for k, g in enumerate(groups):
+        r = point - 4 * k
+        r = np.where((r >= 0) & (r <= 3), r, 4)
+        keep = np.clip(written - 4 * k, 0, 4)
+        pieces.append(np.take(texts, ((r * 5 + keep) * 2 + shown) * 10_000 + g, axis=0))
+    if exponential.any():
+        pieces.append(np.take(tails, np.where(exponential, e + 35, 0), axis=0))
+    pieces.append(seps[:, None])
+    table = np.concatenate(pieces, axis=1)
+    # Python's text in the row (22 bytes or more: the longest %.12g text is 19 characters)
+    for i, v in zip(np.flatnonzero(~fast).tolist(), values[~fast].tolist()):
+        word = (NUMBER % v).encode("ascii")
+        table[i, :-1] = 0
+        table[i, :len(word)] = np.frombuffer(word, np.uint8)
+    return table.tobytes().translate(None, b"\0")
 
 
 def _chunks(header: list[str], times: np.ndarray, joints: np.ndarray, rates: np.ndarray | None,
