@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -296,7 +297,8 @@ def _accelerations(times: np.ndarray, rows: np.ndarray, neighbours: Neighbours, 
     front, back = neighbours.around(times, rows)
     h, n = len(front), len(rows)
     lo, hi = a, b + 2  # the rows (with neighbours) these accelerations take
-    parts_t, parts_q = [], []
+    parts_t: list[Any] = []
+    parts_q: list[np.ndarray] = []
     for t, q in front[lo:min(hi, h)]:
         parts_t.append([t])
         parts_q.append(q[None])
@@ -380,6 +382,7 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
     for a in range(0, n, MEASURE_CHUNK):
         b = min(n, a + MEASURE_CHUNK)
         part = slice(a, b)
+        in_base: np.ndarray | None
         if flange is not None:
             in_base = flange[part]
         else:
@@ -400,7 +403,7 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
         orientation_error[part] = 2.0 * np.arcsin(np.minimum(chord, 1.0))
         path_error[part] = motion.primitive.distance(tool)
         timing_error[part] = np.linalg.norm(tool - _tcp_law(motion, times[part], law_positions), axis=1)
-        if ur:
+        if values is not None and gap is not None and arm_lost is not None:
             values[part], gap[part], arm_lost[part] = arm_at_rows(robot, motion, poses, rows[part])
         del poses, world, rotations, tool, difference
     # Row intervals: the segment's own, and the one from the row before it when that one
@@ -429,7 +432,7 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
         (_accelerations(times, rows, neighbours, a, min(a + MEASURE_CHUNK, count))[0]
          for a in range(0, count, MEASURE_CHUNK)), width)
     arm_between = None
-    if ur:
+    if values is not None and gap is not None:
         if not ik_residual <= IK_RESIDUAL_TOLERANCE:  # rows off the motion law: ask at the law's own poses
             arm_lost = _taught_branch(robot, motion, times, cart)[1]
         if len(i_rows) > len(rows):  # the previous segment's row
@@ -445,7 +448,7 @@ def measure(robot: Robot, motion: SegmentMotion, times: np.ndarray, rows: np.nda
         clearance=clearance, clearance_between=between, between_times=i_times,
         path_error=path_error, timing_error=timing_error, orientation_error=orientation_error,
         neighbours=neighbours, speed_peaks=speed_peaks, acceleration_peaks=acceleration_peaks,
-        acceleration_peak_rows=acceleration_peak_rows,
+        acceleration_peak_rows=np.asarray(acceleration_peak_rows),
         start_error=None if start is None else np.abs(start - motion.q_start),
         end_error=None if end is None else np.abs(end - motion.q_end),
         ik_residual=float(ik_residual), speed_limit=robot.velocity_limit, arm_between=arm_between,

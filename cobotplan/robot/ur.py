@@ -329,6 +329,9 @@ class URKinematics:
         then follow per branch.
         """
         n = len(T)
+        shoulders: tuple[int, ...]
+        wrists: tuple[int, ...]
+        elbows: tuple[int, ...]
         if branch is None:
             shoulders, wrists, elbows = (0, 1), (0, 1), (0, 1)
         else:
