@@ -295,7 +295,8 @@ def test_lbfgsb_falls_back_to_scipy_optimize(monkeypatch):
 
 def test_paper_variational_law_is_scipys_and_leaves_scipy_optimize_unimported():
     """On the paper's segment the law is scipy.optimize.minimize's, bit for bit; planning it in a fresh
-    process does not import scipy.optimize."""
+    process does not import scipy.optimize where scipy's compiled routine has the signature the driver
+    knows (scipy >= 1.15), and falls back to it where it has not (older scipy)."""
     import subprocess
     import sys
 
@@ -312,4 +313,4 @@ def test_paper_variational_law_is_scipys_and_leaves_scipy_optimize_unimported():
             f"p = plan_program(load_program({str(PROGRAMS / 'paper_ur10_line.yaml')!r}), 'variational'); "
             "assert p.ok; print('scipy.optimize' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.strip() == str(variational._setulb() is None)
