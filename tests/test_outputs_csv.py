@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import PROGRAMS
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from two_axes import planned
 
 from cobotplan.outputs import csv as export
@@ -153,6 +155,14 @@ def test_csv_numbers_are_pythons_own_text_of_the_format():
     for shape in ((1, 1), (3, 0), (0, 3), (5, 1)):
         t = rng.uniform(-3, 3, shape)
         assert export.format_rows(t) == _python_text(t)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), min_size=1, max_size=64))
+def test_any_doubles_are_written_as_pythons_own_text(values):
+    # hypothesis's floats lean on the edges (subnormals, powers of two, ties, huge and tiny)
+    table = np.array(values, dtype=float)[:, None]
+    assert export.format_rows(table) == _python_text(table)
 
 
 def test_csv_numbers_of_a_plan_are_pythons_own_text(plans):
