@@ -73,25 +73,23 @@ def planned(rate: float):
     return _PLANS[rate]
 
 
-def world_flange(robot, rows: np.ndarray) -> np.ndarray:
-    """Flange origins in the world (N, 3) [m] by pinocchio's FK of the whole chain ``robot.model7``."""
-    model = robot.model7
-    data = model.createData()
-    assert model.nq == 8 and [model.names[i] for i in (1, 2)] == ["cart_x", "cart_y"]
-    fid = model.getFrameId(robot.flange)
-    out = np.empty((len(rows), 3))
-    for k, q in enumerate(np.asarray(rows, dtype=float)):
+def _flange_origins(model, flange: str, configurations: np.ndarray) -> np.ndarray:
+    """Origins (N, 3) [m] of frame ``flange`` by pinocchio's FK of ``model`` at each configuration."""
+    data, fid = model.createData(), model.getFrameId(flange)
+    out = np.empty((len(configurations), 3))
+    for k, q in enumerate(np.asarray(configurations, dtype=float)):
         pin.framesForwardKinematics(model, data, q)
         out[k] = data.oMf[fid].translation
     return out
+
+
+def world_flange(robot, rows: np.ndarray) -> np.ndarray:
+    """Flange origins in the world (N, 3) [m] by pinocchio's FK of the whole chain ``robot.model7``."""
+    model = robot.model7
+    assert model.nq == 8 and [model.names[i] for i in (1, 2)] == ["cart_x", "cart_y"]
+    return _flange_origins(model, robot.flange, rows)
 
 
 def carriage_flange(robot, arm: np.ndarray) -> np.ndarray:
     """Flange origins (N, 3) [m] in the arm's base frame by pinocchio's FK of the arm alone."""
-    model, data = robot.model, robot.model.createData()
-    fid = model.getFrameId(robot.flange)
-    out = np.empty((len(arm), 3))
-    for k, q in enumerate(np.asarray(arm, dtype=float)):
-        pin.framesForwardKinematics(model, data, q)
-        out[k] = data.oMf[fid].translation
-    return out
+    return _flange_origins(robot.model, robot.flange, arm)
