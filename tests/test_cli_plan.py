@@ -1,5 +1,7 @@
 """`cobotplan plan` end to end, through typer's CliRunner."""
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -133,3 +135,18 @@ def test_plan_command_writes_two_cart_columns_in_mm(tmp_path):
     assert len(header) == table.shape[1] == 17
     traj = planned(125.0).trajectory
     np.testing.assert_allclose(table[:, 1:3], traj.joints[:, :2] * 1000.0, rtol=NUMBER_RELATIVE_ERROR, atol=0)
+
+
+#: Modules the paper's plan has no use for, each costing start-up time when imported.
+UNUSED_BY_PLAN = ("numpy.random", "scipy.optimize", "scipy.spatial", "scipy.interpolate", "scipy.sparse",
+                  "matplotlib", "meshcat", "umsgpack", "rosbags")
+
+
+def test_plan_command_imports_none_of_the_modules_it_does_not_use(tmp_path):
+    out = tmp_path / "paper.csv"
+    code = ("import sys; from cobotplan.cli import main; "
+            f"sys.argv = ['cobotplan', 'plan', {str(PROGRAMS / 'paper_ur10_line.yaml')!r}, '-q', '-o', {str(out)!r}]\n"
+            "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
+            f"print(sorted(m for m in {UNUSED_BY_PLAN!r} if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]" and out.stat().st_size > 0

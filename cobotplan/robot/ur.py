@@ -82,9 +82,8 @@ WRIST_SINGULAR_SIN = 1e-10
 #: :func:`fit` acceptance: largest position [m] / rotation [rad] mismatch.
 FIT_TOLERANCE = 1e-9
 
-#: Number of random configurations :func:`fit` compares on, and its seed.
+#: Number of generic configurations :func:`fit` compares on.
 FIT_SAMPLES = 12
-FIT_SEED = 20240611
 
 #: :meth:`URKinematics.track` accepts ``q_start`` as row 0 when its FK is within this of
 #: ``T[0]`` (position [m] and rotation [rad]).
@@ -651,9 +650,11 @@ def _max_step(q: np.ndarray) -> float:
 # -- fitting to a pinocchio model ------------------------------------------------------
 
 #: Configurations :func:`fit` compares on [rad]: the neutral one (defines ``base``), then
-#: :data:`FIT_SAMPLES` random ones (drawn at import, so the first fit() is cheap too).
+#: :data:`FIT_SAMPLES` generic ones, a Weyl sequence: joint j of configuration k is the
+#: fractional part of k·√p_j (p_j the j-th prime) spread over [-π, π), so no joint repeats
+#: a value or moves in step with another (and numpy.random stays unimported).
 _FIT_Q = np.vstack([np.zeros(6),
-                    np.random.default_rng(FIT_SEED).uniform(-np.pi, np.pi, (FIT_SAMPLES, 6))])
+                    np.outer(np.arange(1, FIT_SAMPLES + 1), np.sqrt([2, 3, 5, 7, 11, 13])) % 1.0 * 2 * np.pi - np.pi])
 _FIT_Q.setflags(write=False)
 
 
@@ -664,7 +665,7 @@ def fit(model: pin.Model, flange_id: int) -> URKinematics | None:
     equal to the DH flange (``tool = I``); the base correction is taken from the neutral
     configuration, ``base = T_model(0) @ T_dh(0)^-1``. A set is accepted when the FK
     agrees within :data:`FIT_TOLERANCE` (metres and radians) at :data:`FIT_SAMPLES`
-    random configurations in [-pi, pi]^6 (fixed seed). Returns None for any other arm or
+    generic configurations in [-pi, pi)^6 (:data:`_FIT_Q`). Returns None for any other arm or
     frame (a tool frame offset from ``tool0``, a non-UR model, a model without six
     joints). Cost: about a dozen pinocchio FK calls and one vectorised DH FK per parameter
     set (well under 5 ms).
