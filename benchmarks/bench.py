@@ -41,6 +41,16 @@ ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "programs" / "paper_ur10_line.yaml"
 #: The yardstick of start-up: a process that imports what any command needs.
 IMPORTS = "import numpy, pinocchio, pydantic, yaml, typer, rich"
+#: The same imports and a typer command of two parameters that does nothing (typer parses its
+#: parameters through pydantic TypeAdapters, which load pydantic's schema machinery).
+BARE_TYPER = IMPORTS + """
+from pathlib import Path
+app = typer.Typer(add_completion=False)
+@app.command()
+def plan(program: Path, rate: float | None = None):
+    pass
+app()
+"""
 #: The paper's gradient descent on eq. (10): its iteration count (§4) and our fixed step [m per unit gradient].
 PAPER_ITERATIONS = 53_707
 PAPER_GD_RATE = 2e-5
@@ -146,6 +156,15 @@ def startup(runs: int, scratch: Path) -> None:
         report_pair(label, "imports only", a, b, "  [target: <= 1.5x]")
         a, b = paired(cobotplan(*args), [sys.executable, "-c", dependency_imports(args)], runs)
         report_pair(label, "every dependency module it loads, none of cobotplan", a, b)
+    # The frameworks' own floors: a typer command doing nothing, then typer, pydantic and rich
+    # doing all of `plan` but the planning.
+    a, b = paired([sys.executable, "-c", BARE_TYPER, str(PAPER)], yardstick, runs)
+    report_pair("a typer command of two parameters that does nothing", "imports only", a, b)
+    floor = [sys.executable, str(Path(__file__).with_name("floor.py")), str(PAPER), "-o", str(scratch / "floor.csv")]
+    a, b = paired(floor, yardstick, runs)
+    report_pair("benchmarks/floor.py: parse, validate, report, write a header; plan nothing", "imports only", a, b)
+    a, b = paired(cobotplan("plan", str(PAPER), "-o", str(scratch / "paper.csv")), floor, runs)
+    report_pair("cobotplan plan programs/paper_ur10_line.yaml -o paper.csv", "benchmarks/floor.py", a, b)
 
 
 def large_program(scratch: Path) -> Path:
