@@ -1,4 +1,4 @@
-"""numpy.linalg's det, solve and thin SVD of one small float64 matrix, at LAPACK's own cost.
+"""numpy.linalg's det, solve, eigvalsh and thin SVD of one small float64 matrix, at LAPACK's own cost.
 
 ``numpy.linalg.det``, ``solve`` and ``svd`` check and convert their input and set up an error
 state on every call, which costs more than LAPACK's work on the 6x6 or 6x7 Jacobians that
@@ -16,6 +16,7 @@ it, whose import can cost tenths of a second (``scipy.optimize`` for L-BFGS-B's 
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -23,14 +24,16 @@ import numpy as np
 _DET: Any = None
 _SOLVE1: Any = None
 _SVD: Any = None
-try:  # the gufuncs numpy.linalg.det / solve (one right-hand side) / svd (thin) call
+_EIGVALSH: Any = None
+try:  # the gufuncs numpy.linalg.det / solve (one right-hand side) / svd (thin) / eigvalsh (lower) call
     from numpy.linalg import _umath_linalg
 
     _DET, _SOLVE1, _SVD = _umath_linalg.det, _umath_linalg.solve1, _umath_linalg.svd_s
+    _EIGVALSH = _umath_linalg.eigvalsh_lo
 except (ImportError, AttributeError):  # another numpy layout: the public functions
     pass
 
-__all__ = ["det", "scipy_compiled", "solve", "svd"]
+__all__ = ["det", "eigvalsh", "max_abs", "scipy_compiled", "solve", "svd"]
 
 
 def det(a: np.ndarray) -> float:
@@ -45,6 +48,26 @@ def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if _SOLVE1 is None:
         return np.linalg.solve(a, b)
     return _SOLVE1(a, b, signature="dd->d")
+
+
+def eigvalsh(a: np.ndarray) -> np.ndarray:
+    """The eigenvalues, ascending, of the symmetric float64 (n, n) matrix ``a`` from its lower
+    triangle (``numpy.linalg.eigvalsh``)."""
+    if _EIGVALSH is None:
+        return np.linalg.eigvalsh(a)
+    return _EIGVALSH(a, signature="d->d")
+
+
+def max_abs(v: np.ndarray) -> float:
+    """max |v_i| of a short float vector (``float(np.abs(v).max())``: NaN when some v_i is), by
+    Python's min and max on its list, which on the 6 to 8 joints of one step cost a fifth of
+    numpy's reductions."""
+    values = v.tolist()
+    largest = max(max(values), -min(values))
+    total = sum(values)
+    if total != total and any(x != x for x in values):  # a NaN (the sum is NaN for inf - inf too)
+        return math.nan
+    return largest
 
 
 def svd(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

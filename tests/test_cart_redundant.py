@@ -29,6 +29,30 @@ def test_damped_pseudo_inverse_is_finite_for_singular_jacobians():
     assert damped_pinv(np.zeros((6, 7)))[2]  # damped
 
 
+def test_damped_step_is_the_svd_pseudo_inverses_step():
+    """eq. (11)'s step without the SVD (Jᵀ (J Jᵀ + λ² I)⁻¹) is J⁺ task + (I - J⁺J) gradient with the SVD's
+    damped J⁺, on full-rank, nearly and exactly rank-deficient, zero and held-axis (6x6) Jacobians, on both
+    sides of the damping threshold."""
+    from cobotplan.cart.redundant import DAMPING_THRESHOLD, damped_pinv, damped_step
+
+    rng = np.random.default_rng(3)
+    jacobians = [np.zeros((6, 7)), rng.normal(size=(6, 6))]
+    for _ in range(40):
+        u, _, vt = np.linalg.svd(rng.normal(size=(6, 7)), full_matrices=False)
+        sigma = np.sort(rng.uniform(0.1, 2.0, 6))[::-1]
+        sigma[-1] = DAMPING_THRESHOLD * rng.choice([0.0, 1e-6, 0.5, 0.999, 1.001, 2.0])  # damped or not
+        jacobians.append(u @ np.diag(sigma) @ vt)
+    seen = set()
+    for jac in jacobians:
+        task, gradient = rng.normal(size=6), rng.normal(size=jac.shape[1])
+        pinv, projector, damped = damped_pinv(jac)
+        step, step_damped = damped_step(jac, task, gradient)
+        assert step_damped == damped
+        assert np.allclose(step, pinv @ task + projector @ gradient, rtol=0, atol=1e-9 * (1 + np.abs(step).max()))
+        seen.add(damped)
+    assert seen == {True, False}
+
+
 def test_redundant_segment_through_a_singular_start_never_crashes():
     """Stretched elbow and a wrist singularity at the start: damped, finite, never raises."""
     from cobotplan.cart.redundant import redundant_segment

@@ -30,9 +30,10 @@ only the arm is left). When several axes would leave, the one that overshoots mo
 first and the step recomputed; if it still takes another axis out, that one is held too. So no
 axis is ever planned off its travel.
 
-J⁺ is a damped (Maciejewski–Klein) pseudo-inverse computed by SVD, so the step
-is finite at and near a singular Jacobian. Nothing here steers the arm to the
-taught configuration at the segment's end: that is the paper's point (Fig. 7).
+J⁺ is a damped (Maciejewski–Klein) pseudo-inverse (:func:`damped_pinv`, by SVD; the step
+applies it as Jᵀ (J Jᵀ + λ² I)⁻¹), so the step is finite at and near a singular Jacobian.
+Nothing here steers the arm to the taught configuration at the segment's end: that is the
+paper's point (Fig. 7).
 
 Discretisation: explicit Euler with the motion's sample spacing (``SUBSTEPS`` = 1),
 the paper's "discretized version of (11)". Its tracking error grows with the step
@@ -107,32 +108,37 @@ def objective_gradient(q: np.ndarray, q_min: np.ndarray = Q_MIN, q_max: np.ndarr
     return -(np.asarray(q, dtype=float) - 0.5 * (q_min + q_max)) / (q_max - q_min) ** 2
 
 
-def _damped_svd(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
-    """J's thin SVD U, σ, Vᵀ, the gains of its damped pseudo-inverse J⁺ = V diag(gain) Uᵀ, gain =
-    σ / (σ² + λ²) (1 / σ undamped), and whether it is damped (λ > 0: σ_min < DAMPING_THRESHOLD)."""
+def damped_pinv(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Damped pseudo-inverse J⁺ = V diag(gain) Uᵀ (n x m) from J's thin SVD U, σ, Vᵀ, with gain =
+    σ / (σ² + λ²) (1 / σ undamped), the null-space projector I - J⁺J (n x n), and whether damping
+    was applied (λ > 0: σ_min < DAMPING_THRESHOLD). Finite for any finite ``jac``, singular or not."""
     u, s, vt = linalg.svd(jac)  # numpy.linalg.svd(jac, full_matrices=False)
     smin = float(s[-1]) if s.size else 0.0
-    if smin < DAMPING_THRESHOLD:  # damped: λ² > 0, so σ / (σ² + λ²) is 0 where σ is
-        lam2 = DAMPING_MAX**2 * (1.0 - (smin / DAMPING_THRESHOLD) ** 2)
-        return u, s, vt, s / (s * s + lam2), True
-    return u, s, vt, 1.0 / s, False  # every σ >= DAMPING_THRESHOLD > 0
-
-
-def damped_pinv(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Damped pseudo-inverse J⁺ (n x m), the null-space projector I - J⁺J (n x n), and whether
-    damping was applied. Finite for any finite ``jac``, singular or not."""
-    u, s, vt, gain, damped = _damped_svd(jac)
+    damped = smin < DAMPING_THRESHOLD
+    if damped:  # λ² > 0, so σ / (σ² + λ²) is 0 where σ is
+        gain = s / (s * s + DAMPING_MAX**2 * (1.0 - (smin / DAMPING_THRESHOLD) ** 2))
+    else:  # every σ >= DAMPING_THRESHOLD > 0
+        gain = 1.0 / s
     pinv = (vt.T * gain) @ u.T
     kept = vt.T * (gain * s)  # J⁺J = V diag(σ·gain) Vᵀ
     return pinv, np.eye(jac.shape[1]) - kept @ vt, damped
 
 
 def damped_step(jac: np.ndarray, task: np.ndarray, gradient: np.ndarray) -> tuple[np.ndarray, bool]:
-    """J⁺ task + (I - J⁺J) gradient, eq. (11)'s joint velocity (n,), with the J⁺ of :func:`damped_pinv`
-    applied to the vectors (V (diag(gain) Uᵀ task - diag(gain σ) Vᵀ gradient) + gradient), and whether
-    damping was applied."""
-    u, s, vt, gain, damped = _damped_svd(jac)
-    return vt.T @ (gain * (task @ u) - (gain * s) * (vt @ gradient)) + gradient, damped
+    """J⁺ task + (I - J⁺J) gradient, eq. (11)'s joint velocity (n,), with the J⁺ of :func:`damped_pinv`,
+    and whether damping was applied.
+
+    Computed without the SVD, as gradient + Jᵀ (J Jᵀ + λ² I)⁻¹ (task - J gradient): the damped
+    pseudo-inverse V diag(σ / (σ² + λ²)) Uᵀ is Jᵀ (J Jᵀ + λ² I)⁻¹, and σ_min² is the smallest
+    eigenvalue of J Jᵀ, so one symmetric eigenvalue problem and one solve of J's row size
+    replace the SVD (the same step to rounding: tested against :func:`damped_pinv`).
+    """
+    normal = jac.dot(jac.T)  # ndarray.dot: the same product as @, without the ufunc's overhead
+    smallest = max(float(linalg.eigvalsh(normal)[0]), 0.0)  # σ_min²
+    damped = smallest < DAMPING_THRESHOLD**2
+    if damped:  # λ² > 0: J Jᵀ + λ² I is positive definite however singular J is
+        normal.flat[::len(normal) + 1] += DAMPING_MAX**2 * (1.0 - smallest / DAMPING_THRESHOLD**2)
+    return gradient + jac.T.dot(linalg.solve(normal, task - jac.dot(gradient))), damped
 
 
 def desired_poses(motion: SegmentMotion, substeps: int) -> tuple[np.ndarray, list[pin.SE3]]:
@@ -239,7 +245,7 @@ def redundant_segment(robot: Robot, motion: SegmentMotion, travel) -> SegmentLaw
             nxt = q.copy()
             nxt[:k][held] = np.minimum(np.maximum(q[:k][held], lo[held]), hi[held])
             nxt[free] += h * sub
-        step = float(np.abs(nxt - q).max())
+        step = linalg.max_abs(nxt - q)
         if math.isfinite(step):  # always, for finite input; never propagate a NaN
             q = nxt if step <= MAX_STEP else q + (nxt - q) * (MAX_STEP / step)  # bigger steps scaled down
         steps += 1
@@ -248,7 +254,7 @@ def redundant_segment(robot: Robot, motion: SegmentMotion, travel) -> SegmentLaw
         err = pin.log6(offset).vector
         if (i + 1) % SUBSTEPS == 0:
             rows[(i + 1) // SUBSTEPS] = q
-            worst = max(worst, math.sqrt(float(err @ err)))
+            worst = max(worst, math.sqrt(float(err.dot(err))))
     cart = rows[:, 0].copy() if k == 1 else rows[:, :k].copy()
     return SegmentLaw(motion, cart, arm=rows[:, k:].copy(), arm_error=worst,
                       note=f"eq. (11) with K_NULL = {K_NULL:g}, K_TASK = {K_TASK:g} 1/s, {SUBSTEPS} substep(s); "
