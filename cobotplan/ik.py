@@ -91,7 +91,7 @@ def clik(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, m
                 dq = jac.T @ linalg.solve(jac @ jac.T + lam2 * eye, err)
             else:
                 dq = linalg.solve(jac, err)
-            step = float(np.abs(dq).max())
+            step = linalg.max_abs(dq)
             if step > MAX_NEWTON_STEP:
                 dq *= MAX_NEWTON_STEP / step
             q = q + dq
@@ -149,16 +149,20 @@ def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, 
         part = analytic.joints_along(poses, q[k])  # its steps are checked below
         filled = np.isfinite(part).all(axis=1)
         good = len(part) if filled.all() else int(np.argmin(filled))  # rows part[:good] reached
-        trusted = good >= 1 and (crossed or np.allclose(part[0], q[k], atol=1e-9))
-        if trusted and good > 1:
-            rows = part[:good]
-            dp, dr = pose_errors(analytic.forward(rows), poses[:good])
-            jumps = np.max(np.abs(np.diff(rows, axis=0)))
-            trusted = jumps <= ANALYTIC_MAX_STEP and max(float(dp.max()), float(dr.max())) <= ANALYTIC_POSE_TOLERANCE
-            if trusted:
-                worst = max(worst, float(dp.max()), float(dr.max()))
-                q[k:k + good] = rows
-        if trusted:
+        vouched = 0  # rows part[:vouched] kept: reached, and no step or pose error in doubt
+        if good >= 1 and (crossed or np.allclose(part[0], q[k], atol=1e-9)):
+            vouched = good
+            if good > 1:
+                dp, dr = pose_errors(analytic.forward(part[:good]), poses[:good])
+                error = np.maximum(dp, dr)
+                doubt = error > ANALYTIC_POSE_TOLERANCE
+                doubt[1:] |= np.abs(np.diff(part[:good], axis=0)).max(axis=1) > ANALYTIC_MAX_STEP
+                if doubt.any():
+                    vouched = int(np.argmax(doubt))  # the rows before the first in doubt
+                if vouched:
+                    worst = max(worst, float(error[:vouched].max()))
+                    q[k:k + vouched] = part[:vouched]
+        if vouched == good >= 1:
             crossed = False
             k += good - 1
             if good == len(part):
@@ -168,7 +172,8 @@ def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, 
             reach = np.isfinite(analytic.solve(ahead)).all(axis=2).any(axis=1)
             last = k + (int(np.argmax(reach)) if reach.any() else len(ahead))  # last row out of reach
             last += 1 if last < n - 1 else 0  # ... and the first one back in reach
-        else:  # a step or pose error the closed form cannot vouch for: CLIK from here to the end
+        else:  # a step or pose error the closed form cannot vouch for: CLIK from the last row before it to the end
+            k += max(vouched - 1, 0)
             last = n - 1
         stretch = clik(robot, targets[k:last + 1], q[k])
         q[k:last + 1] = stretch.joints

@@ -235,3 +235,44 @@ def test_solve_crosses_the_reach_hole_with_clik_and_is_exact_on_both_sides(ur10)
     assert errors[:out[0]].max() < 1e-9 and errors[out[-1] + 1:].max() < 1e-9
     assert errors[out].min() > 0  # the hole cannot be reached: CLIK's rows there miss it
     assert res.max_pose_error == pytest.approx(errors.max(), rel=0.05)
+
+
+def test_a_doubt_hands_clik_the_rest_from_the_last_row_the_closed_form_vouches_for(monkeypatch):
+    """The paper's line with the cart moving linearly: the flange crosses the shoulder's hole, then the
+    closed form's followed solution jumps (the arm near its stretched elbow). CLIK is run across the
+    hole and, from the last row before the jump, to the end; the rows between are the closed form's
+    own, exact, and continuous."""
+    import cobotplan.ik as ik
+    from conftest import PROGRAMS
+
+    from cobotplan.ik import ANALYTIC_MAX_STEP, BaseTargets
+    from cobotplan.plan import plan_prepared, prepare
+    from cobotplan.program import load_program
+    from cobotplan.robot.ur import pose_errors
+
+    program = load_program(PROGRAMS / "paper_ur10_line.yaml")
+    robot, motions = prepare(program)
+    law = plan_prepared(program, robot, motions, "linear").segments[0].cart
+    motion = motions[0]
+    targets = BaseTargets(robot, motion.positions, motion.rotations, law.positions)[:]
+    analytic = robot.analytic
+    reach = np.isfinite(analytic.solve(targets)).all(axis=2).any(axis=1)
+    hole = np.flatnonzero(~reach)
+    assert len(hole) > 100 and np.all(np.diff(hole) == 1) and hole[-1] < len(targets) - 100
+    stretches = []
+    real = ik.clik
+
+    def recorded(robot_, stretch_targets, q_start, *args, **kwargs):
+        first = int(np.flatnonzero((targets == stretch_targets[0]).all(axis=(1, 2)))[0])
+        stretches.append((first, first + len(stretch_targets) - 1))
+        return real(robot_, stretch_targets, q_start, *args, **kwargs)
+
+    monkeypatch.setattr(ik, "clik", recorded)
+    rows = ik.solve(robot, targets, motion.arm_start).joints
+    after = hole[-1] + 1  # the first pose back in reach
+    own = analytic.joints_along(targets[after:], rows[after])  # the closed form from CLIK's row there
+    jump = after + 1 + int(np.argmax(np.abs(np.diff(own, axis=0)).max(axis=1) > ANALYTIC_MAX_STEP))
+    assert stretches == [(hole[0] - 1, after), (jump - 1, len(targets) - 1)]
+    assert np.array_equal(rows[after:jump], own[:jump - after])
+    dp, dr = pose_errors(analytic.forward(rows[after:jump]), targets[after:jump])
+    assert max(dp.max(), dr.max()) < 1e-9 and np.abs(np.diff(rows[after:jump], axis=0)).max() <= ANALYTIC_MAX_STEP
