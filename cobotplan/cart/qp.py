@@ -80,7 +80,8 @@ class Rows:
         pairs = [(k, d) for d in range(self.width) for k in range(self.width - d)]
         ks = np.array([k for k, _ in pairs])
         ds = np.array([d for _, d in pairs])
-        return self.weights[:, ks] * self.weights[:, ks + ds], ds, ks + ds
+        # C order, so that (products * w[:, None]).ravel() is a view in the order of its flat indices
+        return np.ascontiguousarray(self.weights[:, ks] * self.weights[:, ks + ds]), ds, ks + ds
 
     def transpose(self, y: np.ndarray, n: int) -> np.ndarray:
         """Σ_i y_i (row i)ᵀ as a vector of n unknowns."""
