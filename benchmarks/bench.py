@@ -41,8 +41,9 @@ ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "programs" / "paper_ur10_line.yaml"
 #: The yardstick of start-up: a process that imports what any command needs.
 IMPORTS = "import numpy, pinocchio, pydantic, yaml, typer, rich"
-#: The same imports and a typer command of two parameters that does nothing (typer parses its
-#: parameters through pydantic TypeAdapters, which load pydantic's schema machinery).
+#: The same imports and a typer command of two parameters that does nothing (the typer installed
+#: here, 0.29, parses every parameter through a pydantic TypeAdapter, which loads pydantic's
+#: schema machinery; typer before its pydantic-based parameters did not).
 BARE_TYPER = IMPORTS + """
 from pathlib import Path
 app = typer.Typer(add_completion=False)
@@ -160,7 +161,8 @@ def startup(runs: int, scratch: Path) -> None:
     # doing all of `plan` but the planning.
     a, b = paired([sys.executable, "-c", BARE_TYPER, str(PAPER)], yardstick, runs)
     report_pair("a typer command of two parameters that does nothing", "imports only", a, b)
-    floor = [sys.executable, str(Path(__file__).with_name("floor.py")), str(PAPER), "-o", str(scratch / "floor.csv")]
+    floor = [sys.executable, str(Path(__file__).with_name("floor.py")), "plan", str(PAPER),
+             "-o", str(scratch / "floor.csv")]
     a, b = paired(floor, yardstick, runs)
     report_pair("benchmarks/floor.py: parse, validate, report, write a header; plan nothing", "imports only", a, b)
     a, b = paired(cobotplan("plan", str(PAPER), "-o", str(scratch / "paper.csv")), floor, runs)

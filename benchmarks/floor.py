@@ -1,14 +1,16 @@
 """The floor of a command built on cobotplan's frameworks: everything `plan` does but plan.
 
-A typer command with the parameter kinds of ``cobotplan plan`` (a path argument, an optional
-string, enums, an optional float with a callback, flags, an optional path) reads a taught
-program with yaml, validates it into a tree of eight pydantic models with the kinds of fields
-and rules the program's schema has, prints a one-row rich table on stderr and writes a CSV
-header. It imports nothing of cobotplan. benchmarks/bench.py pairs it with the import-only
-process: what it costs on top of that is the share of `plan`'s start-up that belongs to
-typer, pydantic and rich themselves, whatever cobotplan does.
+A typer app of the shape of cobotplan's (a callback with the global options, the seven commands
+with the parameter kinds and counts of ``cobotplan plan``, ``check``, ``compare``, ``export``,
+``report``, ``poses`` and ``ik``) whose ``plan`` reads a taught program with yaml's C loader,
+validates it into a tree of eight pydantic models with the kinds of fields and rules the
+program's schema has (strict finite numbers, per-axis unions, cross-field rules), prints the
+plan table's ten columns with rich on stderr and writes a CSV header. It imports nothing of
+cobotplan. benchmarks/bench.py pairs it with the import-only process: what it costs on top of
+that is the share of `plan`'s start-up that belongs to typer, pydantic and rich themselves,
+whatever cobotplan does.
 
-    python benchmarks/floor.py programs/paper_ur10_line.yaml -o floor.csv
+    python benchmarks/floor.py plan programs/paper_ur10_line.yaml -o floor.csv
 """
 
 from __future__ import annotations
@@ -21,10 +23,23 @@ import numpy  # noqa: F401  (the planner's numerics; imported by the yardstick t
 import pinocchio  # noqa: F401  (the robot model; imported by the yardstick too)
 import typer
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AfterValidator, AllowInfNan, BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
+
+
+def in_range(value: float) -> float:
+    if abs(value) > 1e6:
+        raise ValueError("must be within ±1e6")
+    return value
+
 
 CONFIG = ConfigDict(extra="forbid", frozen=True)
-Finite = Annotated[float, Field(allow_inf_nan=False)]
+Finite = Annotated[float, Strict(), AllowInfNan(False), AfterValidator(in_range)]
+
+
+class Units(BaseModel):
+    model_config = CONFIG
+    length: Literal["m", "mm"] = "m"
+    angle: Literal["rad", "deg"] = "rad"
 
 
 class Placement(BaseModel):
@@ -48,7 +63,7 @@ class Robot(BaseModel):
         return self
 
 
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+Positive = Annotated[Finite, Field(gt=0)]
 Limits = tuple[Finite, Finite] | tuple[tuple[Finite, Finite], ...]
 Rate = Positive | tuple[Positive, ...]
 
@@ -72,9 +87,9 @@ class Cart(BaseModel):
 class Singularity(BaseModel):
     model_config = CONFIG
     radius: Positive
-    margin: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
-    wrist: Annotated[float, Field(ge=0, lt=1.5)] = 0.0
-    elbow: Annotated[float, Field(ge=0, lt=1.5)] = 0.0
+    margin: Annotated[Finite, Field(ge=0)] = 0.0
+    wrist: Annotated[Finite, Field(ge=0, lt=1.5)] = 0.0
+    elbow: Annotated[Finite, Field(ge=0, lt=1.5)] = 0.0
 
 
 class Planner(BaseModel):
@@ -105,7 +120,7 @@ class Program(BaseModel):
     model_config = CONFIG
     version: Literal[1]
     name: str | None = None
-    units: dict[str, str] = {}
+    units: Units = Units()
     robot: Robot
     cart: Cart
     singularity: Singularity
@@ -125,9 +140,16 @@ class Guess(enum.StrEnum):
     LINEAR = "linear"
 
 
-class Units(enum.StrEnum):
+class OutUnits(enum.StrEnum):
     SI = "si"
     DEG = "deg"
+
+
+class Method(enum.StrEnum):
+    LINEAR = "linear"
+    REDUNDANT = "redundant"
+    VARIATIONAL = "variational"
+    CORRIDOR = "corridor"
 
 
 def positive(value: float | None) -> float | None:
@@ -136,37 +158,99 @@ def positive(value: float | None) -> float | None:
     return value
 
 
-app = typer.Typer(add_completion=False, pretty_exceptions_enable=False, rich_markup_mode=None)
+app = typer.Typer(name="floor", no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None)
+Quiet = Annotated[bool, typer.Option("-q", "--quiet")]
+Verbose = Annotated[bool, typer.Option("-v", "--verbose")]
+Debug = Annotated[bool, typer.Option("--debug")]
+ProgramArg = Annotated[Path, typer.Argument(help="Taught program.")]
+MethodOpt = Annotated[Method | None, typer.Option("--method", "-m")]
+OptPath = Annotated[Path | None, typer.Option()]
+OptText = Annotated[str | None, typer.Option()]
+Json = Annotated[bool, typer.Option("--json")]
+
+
+@app.callback()
+def main(ctx: typer.Context, version: Annotated[bool, typer.Option("--version", is_eager=True)] = False,
+         quiet: Quiet = False, verbose: Verbose = False, debug: Debug = False):
+    ctx.obj = -1 if quiet else (1 if verbose else 0)
 
 
 @app.command()
 def plan(
-    program: Annotated[Path, typer.Argument(help="Taught program.")],
+    ctx: typer.Context,
+    program: ProgramArg,
     output: Annotated[str | None, typer.Option("-o", "--output")] = None,
-    method: Annotated[str | None, typer.Option("--method", "-m")] = None,
+    method: MethodOpt = None,
     initial_guess: Annotated[Guess, typer.Option("--initial-guess")] = Guess.ADMISSIBLE,
     rate: Annotated[float | None, typer.Option("--rate", callback=positive)] = None,
     velocities: Annotated[bool, typer.Option("--velocities")] = False,
-    units: Annotated[Units, typer.Option("--units")] = Units.SI,
-    plot: Annotated[Path | None, typer.Option("--plot")] = None,
-    quiet: Annotated[bool, typer.Option("-q", "--quiet")] = False,
-    verbose: Annotated[bool, typer.Option("-v", "--verbose")] = False,
-    debug: Annotated[bool, typer.Option("--debug")] = False,
+    units: Annotated[OutUnits, typer.Option("--units")] = OutUnits.SI,
+    plot: OptPath = None,
+    quiet: Quiet = False,
+    verbose: Verbose = False,
+    debug: Debug = False,
 ):
     """Read, validate and report a program; plan nothing."""
     from rich.console import Console
     from rich.table import Table
 
-    raw = yaml.safe_load(program.read_text())
+    raw = yaml.load(program.read_text(), Loader=yaml.CSafeLoader)
     taught = Program.model_validate(raw)
-    table = Table(title=taught.name)
-    for column in ("seg", "from -> to", "method", "status"):
-        table.add_column(column)
+    table = Table(title=taught.name, title_justify="left")
+    for column in ("seg", "from -> to", "method", "min clearance m", "between rows m", "end joint err",
+                   "path err mm", "samples", "solve s", "status"):
+        table.add_column(column, justify="right")
     first, last = taught.waypoints[0].name, taught.waypoints[-1].name
-    table.add_row("1", f"{first} -> {last}", taught.planner.method or "corridor", "ok")
-    Console(stderr=True, width=160).print(table)
+    table.add_row("1", f"{first} -> {last}", taught.planner.method or "corridor", f"{0.2:.6f}", f"{0.2:.6f}",
+                  f"{0.0:.1e}", f"{0.0:.4f}", "5068", f"{0.0:.3f}", "ok")
+    Console(stderr=True, highlight=False, width=160).print(table)
     if output not in (None, "-"):
         Path(output).write_text("t," + ",".join(f"q{i}" for i in range(len(taught.waypoints[0].joints))) + "\n")
+
+
+# The other commands, for typer to build as it builds cobotplan's: their parameters, not their work.
+@app.command()
+def check(programs: Annotated[list[Path], typer.Argument()], json_out: Json = False, quiet: Quiet = False,
+          verbose: Verbose = False, debug: Debug = False):
+    """Check programs (stub)."""
+
+
+@app.command()
+def compare(program: ProgramArg, json_out: Json = False, plot: OptPath = None, methods: OptText = None,
+            quiet: Quiet = False, verbose: Verbose = False, debug: Debug = False):
+    """Compare methods (stub)."""
+
+
+@app.command()
+def export(program: ProgramArg, urscript: OptPath = None, cart_csv: OptPath = None, rosbag: OptPath = None,
+           ros2: OptPath = None, rate: Annotated[float, typer.Option()] = 125.0,
+           servoj_t: Annotated[float | None, typer.Option()] = None, lookahead: Annotated[float, typer.Option()] = 0.1,
+           gain: Annotated[float, typer.Option()] = 300.0, start_output: Annotated[str, typer.Option()] = "0",
+           cart_delay: Annotated[float | None, typer.Option()] = None, max_points: Annotated[int, typer.Option()] = 0,
+           rail_joint: OptText = None, topic: Annotated[str, typer.Option()] = "/trajectory", method: MethodOpt = None,
+           quiet: Quiet = False, verbose: Verbose = False, debug: Debug = False):
+    """Export (stub)."""
+
+
+@app.command()
+def report(program: ProgramArg, output: Annotated[Path, typer.Option("-o")] = Path("report.html"),
+           method: MethodOpt = None, quiet: Quiet = False, verbose: Verbose = False, debug: Debug = False):
+    """Report (stub)."""
+
+
+@app.command()
+def poses(program: ProgramArg, json_out: Json = False, quiet: Quiet = False, verbose: Verbose = False,
+          debug: Debug = False):
+    """Poses (stub)."""
+
+
+@app.command()
+def ik(program: OptPath = None, model: OptText = None, flange: Annotated[str, typer.Option()] = "tool0",
+       mount: OptText = None, tcp: OptText = None, units: OptText = None, world: OptText = None,
+       pendant: OptText = None, cart: OptText = None, near: OptText = None,
+       branch: Annotated[int | None, typer.Option()] = None, name: OptText = None, json_out: Json = False,
+       quiet: Quiet = False, verbose: Verbose = False, debug: Debug = False):
+    """IK (stub)."""
 
 
 if __name__ == "__main__":

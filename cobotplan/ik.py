@@ -104,7 +104,7 @@ def clik(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, m
 #: segment is handed to CLIK instead (a branch swap or a jump near a singularity).
 ANALYTIC_MAX_STEP = 0.5
 #: Poses tracked at once by the closed-form solver (its temporaries stay in the cache); a doubt
-#: within a chunk hands the segment to CLIK from the chunk's first row.
+#: within a chunk hands the rest of the segment to CLIK from the last row before it.
 ANALYTIC_CHUNK = 8192
 #: Poses ahead of an unreachable one searched for the first the closed form reaches again.
 REACH_WINDOW = 50_000
@@ -122,7 +122,7 @@ def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, 
     hole or beyond the arm's reach) is crossed by :func:`clik` from the last closed-form
     row, and the closed form takes over again at the first reachable pose after it (the
     nearest of its solutions to CLIK's row there). Any other doubt (a large step, a pose
-    error) sends the rest of the segment to :func:`clik`. Long segments are tracked in
+    error) sends the rest of the segment, from the last row before it, to :func:`clik`. Long segments are tracked in
     chunks of :data:`ANALYTIC_CHUNK` poses (each starting at the previous chunk's last
     row), which bounds the memory of its temporaries; ``targets`` may be a
     :class:`BaseTargets`, whose poses are then made a chunk at a time too. ``out`` (N, 6), when
@@ -155,7 +155,7 @@ def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, 
             if good > 1:
                 dp, dr = pose_errors(analytic.forward(part[:good]), poses[:good])
                 error = np.maximum(dp, dr)
-                doubt = error > ANALYTIC_POSE_TOLERANCE
+                doubt = ~(error <= ANALYTIC_POSE_TOLERANCE)  # NaN is in doubt too
                 doubt[1:] |= np.abs(np.diff(part[:good], axis=0)).max(axis=1) > ANALYTIC_MAX_STEP
                 if doubt.any():
                     vouched = int(np.argmax(doubt))  # the rows before the first in doubt

@@ -67,7 +67,7 @@ def max_abs(v: np.ndarray) -> float:
     total = sum(values)
     if total != total and any(x != x for x in values):  # a NaN (the sum is NaN for inf - inf too)
         return math.nan
-    return largest
+    return largest + 0.0  # 0.0, not -0.0, for a vector of zeros (as numpy's abs gives)
 
 
 def svd(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -31,14 +31,14 @@ def test_damped_pseudo_inverse_is_finite_for_singular_jacobians():
 
 def test_damped_step_is_the_svd_pseudo_inverses_step():
     """eq. (11)'s step without the SVD (Jᵀ (J Jᵀ + λ² I)⁻¹) is J⁺ task + (I - J⁺J) gradient with the SVD's
-    damped J⁺, on full-rank, nearly and exactly rank-deficient, zero and held-axis (6x6) Jacobians, on both
-    sides of the damping threshold."""
+    damped J⁺, on full-rank, nearly and exactly rank-deficient and zero Jacobians of a rail (6x7), a two-axis
+    cart (6x8) and a held axis (6x6), on both sides of the damping threshold."""
     from cobotplan.cart.redundant import DAMPING_THRESHOLD, damped_pinv, damped_step
 
     rng = np.random.default_rng(3)
-    jacobians = [np.zeros((6, 7)), rng.normal(size=(6, 6))]
-    for _ in range(40):
-        u, _, vt = np.linalg.svd(rng.normal(size=(6, 7)), full_matrices=False)
+    jacobians = [np.zeros((6, 7)), np.zeros((6, 8)), rng.normal(size=(6, 6))]
+    for columns in (6, 7, 8) * 20:  # a held axis, a rail, a two-axis cart
+        u, _, vt = np.linalg.svd(rng.normal(size=(6, columns)), full_matrices=False)
         sigma = np.sort(rng.uniform(0.1, 2.0, 6))[::-1]
         sigma[-1] = DAMPING_THRESHOLD * rng.choice([0.0, 1e-6, 0.5, 0.999, 1.001, 2.0])  # damped or not
         jacobians.append(u @ np.diag(sigma) @ vt)
@@ -48,7 +48,7 @@ def test_damped_step_is_the_svd_pseudo_inverses_step():
         pinv, projector, damped = damped_pinv(jac)
         step, step_damped = damped_step(jac, task, gradient)
         assert step_damped == damped
-        assert np.allclose(step, pinv @ task + projector @ gradient, rtol=0, atol=1e-9 * (1 + np.abs(step).max()))
+        assert np.allclose(step, pinv @ task + projector @ gradient, rtol=0, atol=1e-11 * (1 + np.abs(step).max()))
         seen.add(damped)
     assert seen == {True, False}
 

@@ -148,5 +148,6 @@ def test_plan_command_imports_none_of_the_modules_it_does_not_use(tmp_path):
             f"sys.argv = ['cobotplan', 'plan', {str(PROGRAMS / 'paper_ur10_line.yaml')!r}, '-q', '-o', {str(out)!r}]\n"
             "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
             f"print(sorted(m for m in {UNUSED_BY_PLAN!r} if m in sys.modules))")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]" and out.stat().st_size > 0

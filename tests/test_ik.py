@@ -242,9 +242,9 @@ def test_a_doubt_hands_clik_the_rest_from_the_last_row_the_closed_form_vouches_f
     closed form's followed solution jumps (the arm near its stretched elbow). CLIK is run across the
     hole and, from the last row before the jump, to the end; the rows between are the closed form's
     own, exact, and continuous."""
-    import cobotplan.ik as ik
     from conftest import PROGRAMS
 
+    import cobotplan.ik as ik
     from cobotplan.ik import ANALYTIC_MAX_STEP, BaseTargets
     from cobotplan.plan import plan_prepared, prepare
     from cobotplan.program import load_program
@@ -270,8 +270,10 @@ def test_a_doubt_hands_clik_the_rest_from_the_last_row_the_closed_form_vouches_f
     monkeypatch.setattr(ik, "clik", recorded)
     rows = ik.solve(robot, targets, motion.arm_start).joints
     after = hole[-1] + 1  # the first pose back in reach
-    own = analytic.joints_along(targets[after:], rows[after])  # the closed form from CLIK's row there
-    jump = after + 1 + int(np.argmax(np.abs(np.diff(own, axis=0)).max(axis=1) > ANALYTIC_MAX_STEP))
+    own = analytic.joints_along(targets[after:], rows[after])  # the closed form from its row there
+    large = np.abs(np.diff(own, axis=0)).max(axis=1) > ANALYTIC_MAX_STEP
+    assert large.any()  # the closed form's followed solution does jump
+    jump = after + 1 + int(np.argmax(large))
     assert stretches == [(hole[0] - 1, after), (jump - 1, len(targets) - 1)]
     assert np.array_equal(rows[after:jump], own[:jump - after])
     dp, dr = pose_errors(analytic.forward(rows[after:jump]), targets[after:jump])

@@ -4,6 +4,8 @@ through the public functions when numpy's gufuncs are not found."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -47,7 +49,8 @@ def test_max_abs_is_numpys_on_any_mix_of_special_values():
     for v in vectors:
         expected = float(np.abs(v).max())
         got = linalg.max_abs(v)
-        assert got == expected or (np.isnan(got) and np.isnan(expected)), v
+        assert (got == expected and math.copysign(1.0, got) == math.copysign(1.0, expected)) or \
+            (np.isnan(got) and np.isnan(expected)), v
 
 
 def test_scipy_compiled_loads_one_module_without_its_package():
