@@ -122,9 +122,9 @@ def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, 
     hole or beyond the arm's reach) is crossed by :func:`clik` from the last closed-form
     row, and the closed form takes over again at the first reachable pose after it (the
     nearest of its solutions to CLIK's row there). Any other doubt (a large step, a pose
-    error) sends the rest of the segment, from the last row before it, to :func:`clik`. Long segments are tracked in
-    chunks of :data:`ANALYTIC_CHUNK` poses (each starting at the previous chunk's last
-    row), which bounds the memory of its temporaries; ``targets`` may be a
+    error) sends the rest of the segment, from the last row before it, to :func:`clik`.
+    Long segments are tracked in chunks of :data:`ANALYTIC_CHUNK` poses (each starting at
+    the previous chunk's last row), which bounds the memory of its temporaries; ``targets`` may be a
     :class:`BaseTargets`, whose poses are then made a chunk at a time too. ``out`` (N, 6), when
     given, receives the joints (e.g. the arm's columns of the rows) and is the result's ``joints``.
     """
@@ -172,7 +172,7 @@ def solve(robot: Robot, targets: np.ndarray | BaseTargets, q_start: np.ndarray, 
             reach = np.isfinite(analytic.solve(ahead)).all(axis=2).any(axis=1)
             last = k + (int(np.argmax(reach)) if reach.any() else len(ahead))  # last row out of reach
             last += 1 if last < n - 1 else 0  # ... and the first one back in reach
-        else:  # a step or pose error the closed form cannot vouch for: CLIK from the last row before it to the end
+        else:  # a step or pose error the closed form cannot vouch for: CLIK from the row before it to the end
             k += max(vouched - 1, 0)
             last = n - 1
         stretch = clik(robot, targets[k:last + 1], q[k])

@@ -10,8 +10,10 @@ same bit for bit; should numpy lay them out otherwise, the public functions are 
 For finite input only (which is what those callers pass): where numpy.linalg raises
 ``LinAlgError`` (a singular matrix, an SVD that does not converge) these give inf or NaN.
 
-:func:`scipy_compiled` loads one of scipy's compiled modules without the Python package around
-it, whose import can cost tenths of a second (``scipy.optimize`` for L-BFGS-B's routine).
+:func:`max_abs` is ``float(np.abs(v).max())`` for the few joints of one step, without numpy's
+reductions. :func:`scipy_compiled` loads one of scipy's compiled modules without the Python
+package around it, whose import can cost tenths of a second (``scipy.optimize`` for
+L-BFGS-B's routine).
 """
 
 from __future__ import annotations
