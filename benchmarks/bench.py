@@ -6,7 +6,10 @@
 
 Whole-process figures run the command as a user does (a fresh Python process, its imports
 included) in pairs against a yardstick: A, B, A, B, ... and the ratio A/B taken pair by pair,
-so that a machine whose speed drifts (a shared one) moves both alike. Each figure is the
+so that a machine whose speed drifts (a shared one) moves both alike. Start-up is paired with
+three yardsticks: a process that only imports the dependencies, one that imports every module
+the command loads but none of cobotplan, and benchmarks/floor.py, the frameworks doing all of
+`plan` but the planning (with a do-nothing typer command for scale). Each figure is the
 median over the runs; CPU is user + system time of the finished child, peak its largest
 resident set. In-process figures are medians of repeated calls after one warm-up. Nothing
 here is asserted: the README quotes what it prints, with the machine it ran on.
