@@ -8,6 +8,7 @@ only data: JSON documents, or the CSV with ``-o -``.
 
 from __future__ import annotations
 
+import gc
 import os
 import re
 import sys
@@ -27,6 +28,11 @@ if TYPE_CHECKING:  # rich's progress bar is imported when one is shown
 EXIT_OK, EXIT_FINDINGS, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 #: Work that takes longer than this [s] gets a progress bar (on a terminal).
 PROGRESS_AFTER = 1.0
+#: The garbage collector's thresholds for a run (Python's default is (700, 10, 10)). A run
+#: creates a few hundred thousand objects that live to its end (the frameworks' classes and
+#: schemas) and few cycles: the default collects some 140 times and rescans them, about 25 ms
+#: of a 0.5 s plan. A larger youngest generation, as mypy uses, still collects the cycles.
+GC_THRESHOLDS = (100_000, 20, 20)
 
 app = typer.Typer(
     name="cobotplan",
@@ -936,6 +942,7 @@ def main() -> None:
     # The banded solves are small: BLAS threads only add overhead (set before numpy loads).
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
+    gc.set_threshold(*GC_THRESHOLDS)
     debug = "--debug" in sys.argv[1:]
     try:
         app(standalone_mode=True)

@@ -142,12 +142,18 @@ UNUSED_BY_PLAN = ("numpy.random", "scipy.optimize", "scipy.spatial", "scipy.inte
                   "matplotlib", "meshcat", "umsgpack", "rosbags")
 
 
-def test_plan_command_imports_none_of_the_modules_it_does_not_use(tmp_path):
+def test_plan_command_imports_none_of_the_modules_it_does_not_use_and_seldom_collects(tmp_path):
     out = tmp_path / "paper.csv"
-    code = ("import sys; from cobotplan.cli import main; "
+    code = ("import gc, sys; from cobotplan.cli import main; "
+            "before = sum(s['collections'] for s in gc.get_stats())\n"
             f"sys.argv = ['cobotplan', 'plan', {str(PROGRAMS / 'paper_ur10_line.yaml')!r}, '-q', '-o', {str(out)!r}]\n"
             "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
-            f"print(sorted(m for m in {UNUSED_BY_PLAN!r} if m in sys.modules))")
+            f"print(sorted(m for m in {UNUSED_BY_PLAN!r} if m in sys.modules))\n"
+            "print(sum(s['collections'] for s in gc.get_stats()) - before)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == "[]" and out.stat().st_size > 0
+    unused, collections = done.stdout.split("\n")[:2]
+    assert unused == "[]" and out.stat().st_size > 0
+    # With Python's default thresholds the run collects some hundred times (most of its imports
+    # come after the command is parsed); with the CLI's, a few times at most.
+    assert int(collections) <= 10, collections
