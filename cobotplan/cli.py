@@ -21,6 +21,7 @@ import typer
 
 from . import __version__
 from .options import Guess, Method, Units
+from .outputs.files import Target
 
 if TYPE_CHECKING:  # rich's progress bar is imported when one is shown
     from rich.progress import Progress, TaskID
@@ -119,37 +120,20 @@ def _usage_error(out: Out, err) -> typer.Exit:
     return typer.Exit(EXIT_INPUT)
 
 
-def _check_output(out_path: Path) -> None:
-    """Refuse an output path that cannot be written, before any work is done.
-
-    Raises:
-        InputError: a directory, a missing or unwritable folder.
-    """
+def _write_outputs(out: Out, stage) -> list[Path]:
+    """Run ``stage(staging)`` and write what it staged, all or nothing; the paths written (a
+    failure to write one: print it at its path and exit 2, nothing written)."""
     from .errors import InputError, InputProblem
+    from .outputs.files import CHOOSE_ANOTHER, Staging
 
-    folder = out_path.parent if str(out_path.parent) else Path(".")
-    why = None
-    if out_path.is_dir():
-        why = "it is a directory"
-    elif not folder.is_dir():
-        why = f"folder '{folder}' does not exist"
-    elif not os.access(folder, os.W_OK):
-        why = f"folder '{folder}' is not writable"
-    if why:
-        raise InputError([InputProblem(out_path, 0, 0, "", f"cannot write the output: {why}",
-                                       "choose another output path")])
-
-
-def _write(out: Out, path: Path, text, progress: _Progress | None = None, total: int | None = None) -> None:
-    from .errors import InputError, InputProblem
-    from .outputs.csv import write_atomic
-
-    try:
-        write_atomic(path, text, None if progress is None else progress.writing, total)
-    except OSError as exc:
-        raise _input_errors(out, InputError([InputProblem(path, 0, 0, "", "cannot write the output: "
-                                                          f"{exc.strerror or exc}", "choose another output path")]
-                                            )) from None
+    with Staging() as staging:
+        try:
+            stage(staging)
+            return staging.commit()
+        except OSError as exc:
+            where = staging.writing if staging.writing is not None else Path(".")
+            raise _input_errors(out, InputError([InputProblem(
+                where, 0, 0, "", f"cannot write the output: {exc.strerror or exc}", CHOOSE_ANOTHER)])) from None
 
 
 class _Progress:
@@ -206,19 +190,19 @@ def _main(
 
 
 def _plan_only(out: Out, program: Path, method: Method | None, guess: Guess = Guess.ADMISSIBLE,
-               rate: float | None = None, velocities: bool = False, outputs: tuple[Path, ...] = (),
+               rate: float | None = None, velocities: bool = False, outputs: tuple[Target, ...] = (),
                loaded=None):
     """Check the outputs can be written, load and plan ``program``; the plan, feasible or not
     (bad input: print it and exit 2). ``loaded(program)``, when given, checks the command's
     options against the loaded program before planning (raising UsageError)."""
     from .errors import InputError, UsageError
+    from .outputs.files import check_targets
     from .program import load_program
     from .program.schema import MAX_ROWS
 
     progress = _Progress(out, "planning")
     try:
-        for path in outputs:
-            _check_output(path)
+        check_targets(outputs, (program,))
         prog = load_program(program)  # before the planner is imported: bad input fails fast
         for warning in prog.warnings:
             out.warn(str(warning))
@@ -240,7 +224,7 @@ def _plan_only(out: Out, program: Path, method: Method | None, guess: Guess = Gu
 
 
 def _planned(out: Out, program: Path, method: Method | None, guess: Guess = Guess.ADMISSIBLE,
-             rate: float | None = None, velocities: bool = False, outputs: tuple[Path, ...] = (),
+             rate: float | None = None, velocities: bool = False, outputs: tuple[Target, ...] = (),
              loaded=None):
     """Load and plan ``program`` (the shared path of ``plan`` and ``export``), report it, and
     return the plan when it can be written; otherwise print why and exit (1 findings, 2 input).
@@ -297,24 +281,32 @@ def plan(
 
     out = _out(ctx, quiet, verbose)
     path = None if output in (None, "-") else Path(str(output))
-    result = _planned(out, program, method, initial_guess, rate, velocities, (path,) if path else ())
+    targets = tuple(t for t in (path and Target("-o", path), plot and Target("--plot", plot, "folder")) if t)
+    result = _planned(out, program, method, initial_guess, rate, velocities, targets)
     traj = result.trajectory
     rates = result.rate.velocities if (velocities and result.rate is not None) else velocities
-    if plot is not None:
-        from .outputs.plots import plot_plan
+    plotted: list[Path] = []
+    progress = _Progress(out, "writing")
 
-        for written in plot_plan(result, plot):
-            out.say(f"wrote {written}")
+    def stage(staging) -> None:
+        if plot is not None:
+            from .outputs.plots import plot_plan
+
+            plotted.extend(plot_plan(result, plot, staging))
+        if path is not None:
+            staging.text(path, csv_chunks(traj, rates, units), progress.writing, 1 + -(-len(traj.times) // CHUNK_ROWS))
+
+    try:
+        _write_outputs(out, stage)
+    finally:
+        progress.close()
+    for written in plotted:
+        out.say(f"wrote {written}")
     if output == "-":
         for piece in csv_chunks(traj, rates, units):
             sys.stdout.write(piece)
         sys.stdout.flush()
     elif path is not None:
-        progress = _Progress(out, "writing")
-        try:
-            _write(out, path, csv_chunks(traj, rates, units), progress, 1 + -(-len(traj.times) // CHUNK_ROWS))
-        finally:
-            progress.close()
         out.say(f"wrote {len(traj.times)} rows to {path}")
     else:
         out.say(f"planned {len(traj.times)} rows; nothing written (give -o FILE.csv, or -o - for stdout)")
@@ -396,12 +388,12 @@ def compare(
 
     from .compare import DEFAULT_METHODS, compare_program, compare_table
     from .errors import InputError, UsageError
+    from .outputs.files import check_targets
 
     out = _out(ctx, quiet, verbose)
     chosen = DEFAULT_METHODS if methods is None else tuple(m.strip() for m in methods.split(",") if m.strip())
     try:
-        if plot is not None and plot.exists() and not plot.is_dir():
-            raise UsageError("--plot", f"'{plot}' exists and is not a folder", "give a folder for the PNGs")
+        check_targets(() if plot is None else (Target("--plot", plot, "folder"),), (program,))
         comparison = compare_program(program, chosen)
     except InputError as err:
         raise _input_errors(out, err) from None
@@ -414,7 +406,7 @@ def compare(
     if plot is not None:
         from .outputs.plots import plot_comparison
 
-        for path in plot_comparison(comparison, plot):
+        for path in _write_outputs(out, lambda staging: plot_comparison(comparison, plot, staging=staging)):
             out.say(f"wrote {path}")
 
 
@@ -515,11 +507,12 @@ def export(
                 check()
             except ValueError as exc:
                 raise UsageError(flag, str(exc), hint) from None
-        if rosbag is not None and rosbag.exists():
-            raise UsageError("--rosbag", f"'{rosbag}' exists", "give a new directory for the bag")
     except UsageError as err:
         raise _usage_error(out, err) from None
-    targets = tuple(p for p in (urscript, cart_path, ros2, rosbag) if p is not None)
+    cart_label = "--cart-csv" if cart_csv is not None else "--urscript's cart CSV"
+    targets = tuple(t for t in (urscript and Target("--urscript", urscript),
+                                cart_path and Target(cart_label, cart_path), ros2 and Target("--ros2", ros2),
+                                rosbag and Target("--rosbag", rosbag, "new folder")) if t)
 
     def rail_joint_count(prog) -> None:  # before planning: one name per cart axis
         if rail_names is not None and (ros2 is not None or rosbag is not None) \
@@ -565,10 +558,19 @@ def export(
                 raise UsageError("--max-points", str(exc), f"use --max-points {exc.needed} or more") from None
     except UsageError as err:
         raise _usage_error(out, err) from None
+
+    def stage(staging) -> None:
+        if script is not None:
+            assert urscript is not None and cart_path is not None
+            staging.text(urscript, script.text)
+            staging.text(cart_path, ur.cart_csv_text(traj, delay))
+        if trajectory is not None and ros2 is not None:
+            staging.text(ros2, ros2_out.goal_yaml(trajectory))
+        if trajectory is not None and rosbag is not None:
+            ros2_out.write_bag(trajectory, rosbag, topic, staging=staging)
+
+    _write_outputs(out, stage)
     if script is not None:
-        assert urscript is not None and cart_path is not None
-        _write(out, urscript, script.text)
-        _write(out, cart_path, ur.cart_csv_text(traj, delay))
         dev = script.decimation.deviation
         out.say(f"wrote {urscript} ({len(script.knots.rows)} knots, {script.servoj_calls} servoj steps of "
                 f"{script.servo_steps / rate:g} s, {len(script.text.encode())} bytes; within "
@@ -576,17 +578,8 @@ def export(
     if trajectory is not None:
         dev = trajectory.decimation.deviation
         if ros2 is not None:
-            _write(out, ros2, ros2_out.goal_yaml(trajectory))
             out.say(f"wrote {ros2} ({trajectory.points} points; within {dev.describe()})")
         if rosbag is not None:
-            try:
-                ros2_out.write_bag(trajectory, rosbag, topic)
-            except OSError as exc:
-                from .errors import InputError, InputProblem
-
-                raise _input_errors(out, InputError([InputProblem(
-                    rosbag, 0, 0, "", f"cannot write the bag: {exc.strerror or exc}", "choose another directory")]
-                )) from None
             out.say(f"wrote {rosbag} ({trajectory.points} points on {topic})")
         if trajectory.ends_moving:
             out.say("note: the plan ends moving, so the last point has a velocity: joint_trajectory_controller "
@@ -618,7 +611,7 @@ def report(
       cobotplan report programs/infeasible_crossing.yaml -o crossing.html --method linear
     """
     out = _out(ctx, quiet, verbose)
-    result = _plan_only(out, program, method, outputs=(output,))
+    result = _plan_only(out, program, method, outputs=(Target("-o", output),))
     from .check import check_file, check_plan
 
     checked = check_plan(result, program) if result.method == "corridor" else check_file(program)
@@ -630,7 +623,7 @@ def report(
 
     text = report_html(result, checked)
     _report_plan(out, result)
-    _write(out, output, text)
+    _write_outputs(out, lambda staging: staging.text(output, text))
     out.say(f"wrote {output} ({len(text.encode('utf-8')) / 1e6:.2f} MB)")
     if not (result.ok and checked.feasible):
         raise typer.Exit(EXIT_FINDINGS)

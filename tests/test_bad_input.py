@@ -38,7 +38,7 @@ import pinocchio as pin
 import pytest
 from typer.testing import CliRunner
 
-import cobotplan.outputs.csv as export_mod
+import cobotplan.outputs.files as export_mod
 from cobotplan.cli import app
 from cobotplan.errors import InputError
 from cobotplan.program import load_program
@@ -1038,7 +1038,8 @@ def test_output_under_a_file(tmp_path):
     out = existing / "out.csv"
     result = _plan_to(tmp_path, out)
     assert result.exit_code == 2
-    assert f"error: {out}: cannot write the output: folder '{existing}' does not exist" in result.output
+    assert f"error: {out}: cannot write the output: '{existing}' is not a folder (choose another output path)" \
+        in result.output
     assert existing.read_text() == "keep\n"
 
 

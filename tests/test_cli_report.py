@@ -62,18 +62,18 @@ def test_usage_errors_exit_2(tmp_path, args, message):
 
 
 def test_the_write_is_atomic(tmp_path, monkeypatch):
-    import cobotplan.outputs.csv as csv_module
+    import cobotplan.outputs.files as files_module
 
     out = tmp_path / "r.html"
     out.write_text("previous")
-    real = csv_module.os.replace
+    real = files_module.os.replace
 
     def refuse(src, dst):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(csv_module.os, "replace", refuse)
+    monkeypatch.setattr(files_module.os, "replace", refuse)
     result = runner.invoke(app, ["report", str(PROGRAMS / "ur3_line.yaml"), "-o", str(out)])
-    monkeypatch.setattr(csv_module.os, "replace", real)
+    monkeypatch.setattr(files_module.os, "replace", real)
     assert result.exit_code == 2 and "No space left on device" in result.output
     assert out.read_text() == "previous" and [p.name for p in tmp_path.iterdir()] == ["r.html"]
 

@@ -19,7 +19,9 @@ from hypothesis import strategies as st
 from two_axes import planned
 
 from cobotplan.outputs import csv as export
-from cobotplan.outputs.csv import NUMBER_RELATIVE_ERROR, csv_text, write_atomic
+from cobotplan.outputs import files
+from cobotplan.outputs.csv import NUMBER_RELATIVE_ERROR, csv_text
+from cobotplan.outputs.files import write_atomic
 from cobotplan.plan import Trajectory
 
 UR_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
@@ -203,10 +205,10 @@ def test_write_atomic_failure_leaves_target_untouched(tmp_path, monkeypatch, how
     before = target.stat()
     text = "new contents\n"
     if how == "replace":
-        monkeypatch.setattr(export.os, "replace", _failing(OSError(28, "No space left on device")))
+        monkeypatch.setattr(files.os, "replace", _failing(OSError(28, "No space left on device")))
         expected = OSError
     elif how == "fsync":
-        monkeypatch.setattr(export.os, "fsync", _failing(OSError(5, "Input/output error")))
+        monkeypatch.setattr(files.os, "fsync", _failing(OSError(5, "Input/output error")))
         expected = OSError
     else:
         text = "half written \udc80 (a lone surrogate cannot be encoded)\n"
@@ -220,7 +222,7 @@ def test_write_atomic_failure_leaves_target_untouched(tmp_path, monkeypatch, how
 
 def test_write_atomic_failure_on_a_new_target_creates_nothing(tmp_path, monkeypatch):
     target = tmp_path / "new.csv"
-    monkeypatch.setattr(export.os, "replace", _failing(OSError(13, "Permission denied")))
+    monkeypatch.setattr(files.os, "replace", _failing(OSError(13, "Permission denied")))
     with pytest.raises(OSError):
         write_atomic(target, "x\n")
     assert list(tmp_path.iterdir()) == []
@@ -257,7 +259,7 @@ def _open_fds() -> set[str]:
 @pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc/self/fd")
 def test_write_atomic_failure_before_fdopen_closes_the_descriptor(tmp_path, monkeypatch):
     target = tmp_path / "traj.csv"
-    monkeypatch.setattr(export.os, "fchmod", _failing(OSError(1, "Operation not permitted")))
+    monkeypatch.setattr(files.os, "fchmod", _failing(OSError(1, "Operation not permitted")))
     before = _open_fds()
     for _ in range(3):
         with pytest.raises(OSError):

@@ -1,4 +1,4 @@
-"""Trajectory CSV (program-format.md, 'Trajectory CSV') and atomic file writing.
+"""Trajectory CSV (program-format.md, 'Trajectory CSV').
 
 :func:`csv_text` with the default options writes the format's CSV exactly:
 ``t,cart,<joints>`` (``t,cart_x,cart_y,<joints>`` with two cart axes), SI units (s, m,
@@ -20,18 +20,16 @@ rad). Two options extend it for controllers:
     e.g. the exact derivatives of the plan at a rate (``velocities=True``).
 
 Numbers are written with :data:`NUMBER` (``%.12g``), :data:`CHUNK_ROWS` rows at a time, so
-that a million rows go to the file as they are formatted (:func:`csv_chunks`, :func:`write_atomic`).
+that a million rows go to the file as they are formatted (:func:`csv_chunks`, and
+:meth:`cobotplan.outputs.files.Staging.text`).
 The text is made by numpy a block at a time (:func:`format_rows`), the same characters as
 Python's ``%`` formatting, which writes the few numbers the vectorised path leaves to it.
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from functools import cache
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -254,66 +252,3 @@ def _gradient(traj: Trajectory) -> np.ndarray:
     if len(traj.times) < 2:
         return np.zeros_like(traj.joints, dtype=float)
     return np.gradient(np.asarray(traj.joints, dtype=float), np.asarray(traj.times, dtype=float), axis=0)
-
-
-def _umask() -> int:
-    """The process umask, read without changing it where Linux tells it (/proc)."""
-    try:
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("Umask:"):
-                return int(line.split()[1], 8)
-    except (OSError, ValueError):
-        pass
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-#: Characters written at a time by :func:`write_atomic` (progress is reported per chunk).
-WRITE_CHUNK = 1 << 22
-
-
-def write_atomic(path: Path, text: str | Iterable[str], progress=None, total: int | None = None) -> None:
-    """Write ``text`` to ``path`` all or nothing: a string, or its pieces as they are made.
-
-    ``progress(done, total)`` is called per piece written: characters of a string, pieces of an
-    iterable (``total`` of them, when given). A temporary file in the same folder is written,
-    flushed to disk and renamed over the target; on any failure (of the writing or of making
-    the pieces) it is removed and the target is untouched.
-
-    Raises:
-        OSError: the folder is missing or not writable (the caller reports it).
-    """
-    size: int | None
-    count: list[int] | None  # characters written after each piece
-    if isinstance(text, str):
-        pieces: Iterable[str] = (text[a:a + WRITE_CHUNK] for a in range(0, len(text), WRITE_CHUNK))
-        size = len(text)
-        count = [min(a + WRITE_CHUNK, size) for a in range(0, size, WRITE_CHUNK)]
-    else:
-        pieces, size, count = text, total, None
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        handle = os.fdopen(fd, "w", encoding="utf-8", newline="")
-    except BaseException:
-        os.close(fd)
-        os.unlink(tmp)
-        raise
-    try:
-        with handle:
-            os.fchmod(handle.fileno(), 0o666 & ~_umask())  # mkstemp makes 0600; honour the umask
-            for i, piece in enumerate(pieces):
-                handle.write(piece)
-                if progress is not None and size is not None:
-                    progress(count[i] if count is not None else min(i + 1, size), size)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise

@@ -24,10 +24,9 @@ folder and renamed into place, so a failure never leaves a partial PNG behind.
 
 from __future__ import annotations
 
-import os
 import re
-import tempfile
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +36,7 @@ from ..cart.region import region
 from ..findings import Reason
 from ..plan import Plan, SegmentPlan
 from ..verify import Bounds
+from .files import Staging
 
 #: The paper's colours: light orange region, dark orange cart law, blue initial guess.
 REGION_COLOR = "#fdd49e"
@@ -68,44 +68,23 @@ def _matplotlib():
     return Figure
 
 
+#: Characters of the program's name kept in the figures' file names.
+NAME_CHARS = 80
+
+
 def _slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-") or "program"
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text).strip("-")[:NAME_CHARS].strip("-") or "program"
 
 
-def _save(fig, path: Path) -> Path:
-    """Write ``fig`` as PNG to ``path`` atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".png.tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=DPI)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
+def _png(fig, handle) -> None:
+    fig.savefig(handle, format="png", dpi=DPI)
 
 
-def _write_all(figures: list[tuple[object, Path]]) -> list[Path]:
-    """Save every (figure, path); on a failure, remove the files this call already wrote."""
-    written: list[Path] = []
-    try:
-        for fig, path in figures:
-            written.append(_save(fig, path))
-    except BaseException:
-        for p in written:
-            try:
-                p.unlink()
-            except OSError:
-                pass
-        raise
-    return written
+def _write_all(figures: list[tuple[object, Path]], staging: Staging) -> list[Path]:
+    """Stage every (figure, path) as PNG (the staging's commit writes them); the paths."""
+    for fig, path in figures:
+        staging.binary(path, partial(_png, fig))
+    return [path for _, path in figures]
 
 
 # -- drawing helpers ----------------------------------------------------------------------
@@ -850,8 +829,10 @@ def png_bytes(fig, dpi: int = DPI) -> bytes:
 # -- public -------------------------------------------------------------------------------
 
 
-def plot_comparison(comparison, out_dir, max_iterations: int | None = None) -> list[Path]:
-    """Write the comparison's figures as PNGs into ``out_dir`` (created if missing).
+def plot_comparison(comparison, out_dir, max_iterations: int | None = None,
+                    staging: Staging | None = None) -> list[Path]:
+    """Write the comparison's figures as PNGs into ``out_dir`` (created if missing), all or none;
+    into ``staging`` when given (its commit writes them).
 
     Files (NAME = the program's name):
         NAME-cart-laws.png: region and each method's cart law (Figs. 2 and 5).
@@ -864,12 +845,16 @@ def plot_comparison(comparison, out_dir, max_iterations: int | None = None) -> l
         out_dir: Folder for the PNGs.
         max_iterations: Iteration cap for the re-run variational iterates (None: the
             planner's default; the rail guess can need thousands, i.e. seconds).
+        staging: The command's outputs, written together (None: these figures alone).
 
     Returns:
         The written paths, in that order.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    if staging is None:
+        with Staging() as own:
+            plot_comparison(comparison, out_dir, max_iterations, own)
+            return own.commit()
+    out = staging.folder(Path(out_dir))
     name = _slug(comparison.program.display_name)
     plans = [r.plan for r in comparison.methods if r.plan is not None]
     planar = bool(plans) and plans[0].robot.axes > 1
@@ -885,7 +870,7 @@ def plot_comparison(comparison, out_dir, max_iterations: int | None = None) -> l
     for plan in plans:
         figures.append((_joints_figure(plan, f"{comparison.program.display_name}: joints, {plan.method} approach"),
                         out / f"{name}-joints-{_slug(plan.method)}.png"))
-    return _write_all(figures)
+    return _write_all(figures, staging)
 
 
 def cart_law_figure(plan: Plan):
@@ -898,17 +883,21 @@ def cart_law_figure(plan: Plan):
     return _region_figure([plan], f"{title}, cart law and the singular region")
 
 
-def plot_plan(plan: Plan, out_dir) -> list[Path]:
-    """Write NAME-METHOD-cart-law.png (region + cart law) and NAME-METHOD-joints.png into ``out_dir``.
+def plot_plan(plan: Plan, out_dir, staging: Staging | None = None) -> list[Path]:
+    """Write NAME-METHOD-cart-law.png (region + cart law) and NAME-METHOD-joints.png into ``out_dir``
+    (created if missing), both or neither; into ``staging`` when given (its commit writes them).
 
     On two cart axes the cart-law figure shows the base's and the flange's paths from above with
     the disk round P, and x(t), y(t) against their corridors (:func:`_two_axis_figure`).
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    if staging is None:
+        with Staging() as own:
+            plot_plan(plan, out_dir, own)
+            return own.commit()
+    out = staging.folder(Path(out_dir))
     name, method = _slug(plan.program.display_name), _slug(plan.method)
     title = f"{plan.program.display_name}: {plan.method} approach"
     return _write_all([
         (cart_law_figure(plan), out / f"{name}-{method}-cart-law.png"),
         (_joints_figure(plan, f"{title}, joints"), out / f"{name}-{method}-joints.png"),
-    ])
+    ], staging)

@@ -36,10 +36,7 @@ install needed.
 
 from __future__ import annotations
 
-import os
 import re
-import shutil
-import tempfile
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -50,6 +47,7 @@ import numpy as np
 from ..plan import Trajectory
 from ..robot import Robot
 from .decimate import DEFAULT_BOUND, Bound, Decimation, Reference, decimate
+from .files import Staging
 
 DEFAULT_MAX_POINTS = 1000
 #: Default ROS joint names of the cart's axes: one rail, or two (x, then y).
@@ -310,7 +308,8 @@ def _message(tr: Ros2Trajectory):
     return store, message
 
 
-def write_bag(tr: Ros2Trajectory, path: Path, topic: str = DEFAULT_TOPIC, stamp_ns: int = 0) -> None:
+def write_bag(tr: Ros2Trajectory, path: Path, topic: str = DEFAULT_TOPIC, stamp_ns: int = 0,
+              staging: Staging | None = None) -> None:
     """Write the JointTrajectory as a ROS 2 bag directory ``path``, all or nothing.
 
     The bag is written in a temporary folder beside ``path`` and renamed to it.
@@ -320,6 +319,7 @@ def write_bag(tr: Ros2Trajectory, path: Path, topic: str = DEFAULT_TOPIC, stamp_
         path: The bag directory; it must not exist.
         topic: The topic (see :func:`check_topic`).
         stamp_ns: The message's bag timestamp [ns].
+        staging: The command's outputs, written together (None: the bag alone, now).
 
     Raises:
         ValueError: bad topic; FileExistsError: ``path`` exists; OSError: the folder is not writable.
@@ -327,17 +327,16 @@ def write_bag(tr: Ros2Trajectory, path: Path, topic: str = DEFAULT_TOPIC, stamp_
     from rosbags.rosbag2 import Writer
 
     check_topic(topic)
-    path = Path(path)
-    if path.exists():
-        raise FileExistsError(f"'{path}' exists")
-    folder = path.parent if str(path.parent) else Path(".")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder))
-    bag = tmp / path.name
-    try:
+    if staging is None:
+        with Staging() as own:
+            write_bag(tr, path, topic, stamp_ns, own)
+            own.commit()
+        return
+
+    def fill(bag: Path) -> None:
         store, message = _message(tr)
         with Writer(bag, version=BAG_VERSION) as writer:
             connection = writer.add_connection(topic, MESSAGE_TYPE, typestore=store)
             writer.write(connection, int(stamp_ns), store.serialize_cdr(message, MESSAGE_TYPE))
-        os.replace(bag, path)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+
+    staging.tree(Path(path), fill)
