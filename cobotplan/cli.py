@@ -526,7 +526,10 @@ def export(
                 raise UsageError("--rail-joint", str(exc), hint) from None
 
     result = _planned(out, program, method, rate=rate, velocities=True, outputs=targets, loaded=rail_joint_count)
+    from .verify import Bounds
+
     traj, robot = result.trajectory, result.robot
+    keep = Bounds.of(result.program)  # the outputs keep the plan's clearance and bands
     rates = result.rate.velocities
     assert rates is not None
     script = trajectory = None
@@ -536,7 +539,7 @@ def export(
                 script = ur.urscript_export(traj, rates, robot, 1.0 / rate,
                                             ur.script_identifier(result.program.display_name),
                                             servoj_t=servoj_t, lookahead_time=lookahead, gain=gain,
-                                            start_output=output_number)
+                                            start_output=output_number, keep=keep)
             except BoundNotMet as exc:
                 raise UsageError("--servoj-t", str(exc), "use a shorter servoj t, or a higher --rate") from None
         if ros2 is not None or rosbag is not None:
@@ -553,7 +556,7 @@ def export(
             except ValueError as exc:
                 raise UsageError("--rail-joint", str(exc), hint) from None
             try:
-                trajectory = ros2_out.ros2_trajectory(traj, rates, robot, names, max_points)
+                trajectory = ros2_out.ros2_trajectory(traj, rates, robot, names, max_points, keep=keep)
             except ros2_out.TooManyPoints as exc:
                 raise UsageError("--max-points", str(exc), f"use --max-points {exc.needed} or more") from None
     except UsageError as err:

@@ -17,6 +17,13 @@ exactly (the URScript export's cart CSV holds every row) the world error is the
 carriage-frame error; where it interpolates the cart too (ROS 2) the world error is at most
 ``Bound.flange`` plus the cart's error, ``Bound.cart`` per axis.
 
+With ``keep`` (the program's :class:`~cobotplan.verify.Bounds`), the consumer's rows must also
+stay as clear of the singularities as the plan's: the flange at least r_C + margin from
+joint 1's axis, and |sin q5|, |sin q3| at least the sines of the wrist and elbow bands (where
+a dense row itself keeps less, as a refused plan's may, no less than that row). A bound of
+0.1 mm is far more than the clearance a plan may leave, so without it the interpolation could
+enter the cylinder the plan keeps clear of.
+
 The interpolation is a parameter (an :data:`Interpolant`): the URScript loop's cubic
 Hermite (:mod:`.urscript`), joint_trajectory_controller's quintic (:mod:`.ros2`). Its
 value between two knots may depend only on the data at those two knots, so a segment
@@ -35,12 +42,14 @@ verified, not assumed.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..robot import Robot
+from ..verify import Bounds
 
 #: Default bound: flange [m], arm joints [rad], cart [m].
 FLANGE_TOLERANCE = 1e-4
@@ -70,11 +79,15 @@ class Bound:
         flange: Flange position [m], by forward kinematics of the arm joints.
         joint: Any arm joint [rad].
         cart: Any cart column [m], each axis on its own.
+        keep_margin: With a reference that keeps the singularities, how much more than it
+            the search keeps [m for the clearance; the bands' sines take it as a number]
+            (e.g. for a consumer's 32-bit arithmetic).
     """
 
     flange: float = FLANGE_TOLERANCE
     joint: float = JOINT_TOLERANCE
     cart: float = CART_TOLERANCE
+    keep_margin: float = 0.0
 
 
 #: The default bound.
@@ -89,6 +102,10 @@ class Deviation:
         flange: Largest flange distance [m] and the dense row where it occurs.
         joint: Largest arm joint deviation [rad] and its row.
         cart: Largest cart deviation [m] over the cart's axes and its row; None when the cart is not checked.
+        clearance: Least distance of the interpolated flange from joint 1's axis [m] and its
+            row; None when the singularities are not kept (no ``keep``).
+        unkept_row: The first row where the interpolation comes nearer a singularity than
+            ``keep`` allows (clearance or a band), or -1 (none).
     """
 
     flange: float
@@ -97,15 +114,22 @@ class Deviation:
     joint_row: int
     cart: float | None
     cart_row: int
+    clearance: float | None = None
+    clearance_row: int = -1
+    unkept_row: int = -1
 
     def within(self, bound: Bound) -> bool:
         return (self.flange <= bound.flange and self.joint <= bound.joint
-                and (self.cart is None or self.cart <= bound.cart))
+                and (self.cart is None or self.cart <= bound.cart) and self.unkept_row < 0)
 
     def describe(self) -> str:
         text = f"flange {self.flange * 1000:.4f} mm, joints {self.joint:.2e} rad"
         if self.cart is not None:
             text += f", cart {self.cart * 1000:.4f} mm"
+        if self.clearance is not None:
+            text += f"; flange at least {self.clearance:.6f} m from joint 1's axis"
+        if self.unkept_row >= 0:
+            text += f"; nearer a singularity than the plan keeps at row {self.unkept_row}"
         return text
 
 
@@ -130,12 +154,14 @@ class Reference:
         joints: Dense rows (N, n_cart + 6): cart columns [m] then arm joints [rad].
         n_cart: Number of cart columns: the robot's cart axes (``robot.axes``, 1 or 2).
         cart: Whether the consumer drives the cart (its columns are then checked).
+        keep: The program's bounds, whose clearance and bands the consumer's rows must keep
+            too (module docstring); None: only the deviation is checked.
 
     Raises:
         ValueError: the rows' shape does not match, or ``n_cart`` is not the robot's axes.
     """
 
-    def __init__(self, robot: Robot, joints: np.ndarray, n_cart: int, cart: bool):
+    def __init__(self, robot: Robot, joints: np.ndarray, n_cart: int, cart: bool, keep: Bounds | None = None):
         self.robot = robot
         self.joints = np.asarray(joints, dtype=float)
         self.n_cart = int(n_cart)
@@ -146,6 +172,11 @@ class Reference:
             raise ValueError(f"the robot has {robot.axes} cart axes, the rows {self.n_cart} cart columns")
         self.arm = self.joints[:, self.n_cart:]
         self.flange = self.flange_of(self.arm)
+        self.keep = keep
+        if keep is not None:  # per row, the least each kept quantity may be
+            self.clearance_floor = np.minimum(keep.clearance, self.clearance_of(self.flange))
+            self.band_floors = tuple((joint, np.minimum(math.sin(band), np.abs(np.sin(self.arm[:, joint]))))
+                                     for band, joint in ((keep.wrist, 4), (keep.elbow, 2)) if band > 0)
 
     def __len__(self) -> int:
         return len(self.joints)
@@ -155,6 +186,11 @@ class Reference:
         rows = np.zeros((len(arm), self.n_cart + 6))
         rows[:, self.n_cart:] = arm
         return self.robot.flange_positions_world(rows)
+
+    def clearance_of(self, flange: np.ndarray) -> np.ndarray:
+        """Distance [m] of carriage-frame flange positions (N, 3) from joint 1's axis (which moves with the cart)."""
+        return self.robot.clearance(flange, np.zeros((len(flange), self.n_cart)) if self.n_cart > 1
+                                    else np.zeros(len(flange)))
 
     def measure(self, rows: np.ndarray, got: np.ndarray, bound: Bound | None = None) -> Deviation | None:
         """Deviation of interpolated rows ``got`` at dense ``rows``; with ``bound``, None as soon as it is broken."""
@@ -170,12 +206,26 @@ class Reference:
             cart_err = float(errs[c])
             if bound is not None and cart_err > bound.cart:
                 return None
-        flange_err = np.linalg.norm(self.flange_of(arm) - self.flange[rows], axis=1)
+        flange = self.flange_of(arm)
+        flange_err = np.linalg.norm(flange - self.flange[rows], axis=1)
         f = int(np.argmax(flange_err))
         if bound is not None and flange_err[f] > bound.flange:
             return None
+        clearance, k, unkept = None, 0, -1
+        if self.keep is not None:
+            extra = 0.0 if bound is None else bound.keep_margin
+            clear = self.clearance_of(flange)
+            k = int(np.argmin(clear))
+            clearance = float(clear[k])
+            short = clear < self.clearance_floor[rows] + extra
+            for joint, floor in self.band_floors:
+                short |= np.abs(np.sin(arm[:, joint])) < floor[rows] + extra
+            if short.any():
+                if bound is not None:
+                    return None
+                unkept = int(rows[int(np.argmax(short))])
         return Deviation(float(flange_err[f]), int(rows[f]), float(joint_err[j]), int(rows[j]),
-                         cart_err, int(rows[c]))
+                         cart_err, int(rows[c]), clearance, int(rows[k]), unkept)
 
 
 def deviation(reference: Reference, interpolant: Interpolant, knot_rows: Sequence[int] | np.ndarray) -> Deviation:
@@ -198,10 +248,13 @@ def deviation(reference: Reference, interpolant: Interpolant, knot_rows: Sequenc
 
 
 def _worse(a: Deviation, b: Deviation) -> Deviation:
+    """The worse of two deviations of consecutive rows, ``a``'s before ``b``'s, quantity by quantity."""
     f = a if a.flange >= b.flange else b
     j = a if a.joint >= b.joint else b
     c = a if a.cart is None or (b.cart is not None and a.cart >= b.cart) else b
-    return Deviation(f.flange, f.flange_row, j.joint, j.joint_row, c.cart, c.cart_row)
+    k = a if a.clearance is None or (b.clearance is not None and a.clearance <= b.clearance) else b
+    return Deviation(f.flange, f.flange_row, j.joint, j.joint_row, c.cart, c.cart_row, k.clearance,
+                     k.clearance_row, a.unkept_row if a.unkept_row >= 0 else b.unkept_row)
 
 
 def decimate(reference: Reference, interpolant: Interpolant, bound: Bound = DEFAULT_BOUND,
@@ -244,8 +297,9 @@ def decimate(reference: Reference, interpolant: Interpolant, bound: Bound = DEFA
     for stop in stops:
         while p < stop:
             if not ok(p, p + 1):
+                kept = "" if reference.keep is None else " or comes nearer a singularity than the plan keeps"
                 raise BoundNotMet(f"the interpolation between rows {cand[p]} and {cand[p + 1]} already breaks "
-                                  f"the bound (flange {bound.flange * 1000:g} mm, joints {bound.joint:g} rad)")
+                                  f"the bound (flange {bound.flange * 1000:g} mm, joints {bound.joint:g} rad){kept}")
             good, bad, step = p + 1, None, 2
             while good < stop:  # gallop
                 q = min(p + step, stop)

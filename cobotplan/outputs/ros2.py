@@ -46,6 +46,7 @@ import numpy as np
 
 from ..plan import Trajectory
 from ..robot import Robot
+from ..verify import Bounds
 from .decimate import DEFAULT_BOUND, Bound, Decimation, Reference, decimate
 from .files import Staging
 
@@ -198,7 +199,8 @@ def _accelerations(times: np.ndarray, velocities: np.ndarray) -> np.ndarray:
 
 def ros2_trajectory(traj: Trajectory, velocities: np.ndarray, robot: Robot,
                     cart_joint_names: tuple[str, ...] | None = None,
-                    max_points: int = DEFAULT_MAX_POINTS, bound: Bound = DEFAULT_BOUND) -> Ros2Trajectory:
+                    max_points: int = DEFAULT_MAX_POINTS, bound: Bound = DEFAULT_BOUND,
+                    keep: Bounds | None = None) -> Ros2Trajectory:
     """Points of ``traj`` for joint_trajectory_controller, within ``bound`` under its quintic (module docstring).
 
     Args:
@@ -209,6 +211,9 @@ def ros2_trajectory(traj: Trajectory, velocities: np.ndarray, robot: Robot,
             :func:`default_cart_joint_names` (``rail``, or ``rail_x``, ``rail_y``).
         max_points: Most points allowed (>= 2).
         bound: The largest deviation of the interpolation from the rows.
+        keep: The program's bounds: the interpolation keeps their clearance from joint 1's
+            axis and their wrist and elbow bands too (:class:`~.decimate.Reference`); None:
+            only the deviation bound.
 
     Raises:
         ValueError: a name is not a ROS name or there is not one per cart column, the
@@ -237,7 +242,7 @@ def ros2_trajectory(traj: Trajectory, velocities: np.ndarray, robot: Robot,
         elapsed = ((ns[rows] - ns[a]) / NANOSECONDS)[:, None]
         return jtc_quintic(joints[a], rates[a], acc[a], joints[b], rates[b], acc[b], duration, elapsed)
 
-    reference = Reference(robot, joints, n_cart, cart=True)
+    reference = Reference(robot, joints, n_cart, cart=True, keep=keep)
     decimation = decimate(reference, interpolant, bound, required=traj.waypoint_rows)
     rows = decimation.knots
     if len(rows) > max_points:

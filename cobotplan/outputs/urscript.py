@@ -82,6 +82,7 @@ import numpy as np
 
 from ..plan import Trajectory
 from ..robot import Robot
+from ..verify import Bounds
 from .csv import format_rows
 from .decimate import DEFAULT_BOUND, Bound, BoundNotMet, Decimation, Deviation, Reference, decimate
 
@@ -290,7 +291,8 @@ def urscript_export(traj: Trajectory, velocities: np.ndarray, robot: Robot, peri
                     gain: float = DEFAULT_GAIN, start_output: int | None = DEFAULT_START_OUTPUT,
                     ready_input: int | None = None, bound: Bound = DEFAULT_BOUND,
                     approach_speed: float = APPROACH_SPEED,
-                    approach_acceleration: float = APPROACH_ACCELERATION) -> URScriptExport:
+                    approach_acceleration: float = APPROACH_ACCELERATION,
+                    keep: Bounds | None = None) -> URScriptExport:
     """A URScript program that interpolates knots of ``traj``'s arm joints (module docstring).
 
     Args:
@@ -310,6 +312,9 @@ def urscript_export(traj: Trajectory, velocities: np.ndarray, robot: Robot, peri
         ready_input: Standard digital input to wait for before the start, or None (no wait).
         bound: The largest deviation of the script's targets from the rows.
         approach_speed, approach_acceleration: movej to the first row [rad/s, rad/s^2].
+        keep: The program's bounds: the script's targets keep their clearance from joint 1's
+            axis and their wrist and elbow bands too (:class:`~.decimate.Reference`); None:
+            only the deviation bound.
 
     Raises:
         ValueError: the rows are not sampled at ``period_s``; a parameter is out of range;
@@ -349,11 +354,11 @@ def urscript_export(traj: Trajectory, velocities: np.ndarray, robot: Robot, peri
 
     n = len(times)
     candidates = np.union1d(np.arange(0, n, steps), [n - 1])
-    reference = Reference(robot, joints, n_cart, cart=False)
+    reference = Reference(robot, joints, n_cart, cart=False, keep=keep)
     if min(bound.flange, bound.joint) <= FLOAT32_MARGIN:
         raise ValueError(f"the bound must exceed {FLOAT32_MARGIN:g} (m, rad), kept for the controller's 32-bit "
                          f"arithmetic; got flange {bound.flange:g} m, joints {bound.joint:g} rad")
-    search = Bound(bound.flange - FLOAT32_MARGIN, bound.joint - FLOAT32_MARGIN, bound.cart)
+    search = Bound(bound.flange - FLOAT32_MARGIN, bound.joint - FLOAT32_MARGIN, bound.cart, FLOAT32_MARGIN)
     decimation = decimate(reference, interpolant, search, candidates, required=traj.waypoint_rows)
     rows = decimation.knots
     knots = ServoKnots(rows, u[rows], q[rows], v[rows], period)
