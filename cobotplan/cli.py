@@ -410,6 +410,23 @@ def compare(
             out.say(f"wrote {path}")
 
 
+#: export's options that only one kind of output takes: (option, parameter, the outputs that take it, which).
+_EXPORT_OPTIONS = (
+    *((flag, name, ("urscript",), "the URScript program") for flag, name in (
+        ("--servoj-t", "servoj_t"), ("--lookahead", "lookahead"), ("--gain", "gain"),
+        ("--start-output", "start_output"), ("--cart-delay", "cart_delay"))),
+    ("--max-points", "max_points", ("ros2", "rosbag"), "the ROS 2 trajectory"),
+    ("--rail-joint", "rail_joint", ("ros2", "rosbag"), "the ROS 2 trajectory"),
+    ("--topic", "topic", ("rosbag",), "the ROS 2 bag"),
+)
+
+
+def _given(ctx: typer.Context, name: str) -> bool:
+    """Whether the parameter ``name`` was given (on the command line), not left at its default."""
+    source = ctx.get_parameter_source(name)
+    return source is not None and source.name not in ("DEFAULT", "DEFAULT_MAP")
+
+
 @app.command()
 def export(
     ctx: typer.Context,
@@ -482,9 +499,18 @@ def export(
     output = None if start_output.strip().lower() == "none" else start_output.strip()
     try:
         if urscript is None and ros2 is None and rosbag is None:
-            raise UsageError("--urscript", "nothing to export", "give --urscript, --ros2 or --rosbag (or several)")
+            raise UsageError("export", "nothing to export", "give --urscript, --ros2 or --rosbag (or several)")
         if cart_csv is not None and urscript is None:
             raise UsageError("--cart-csv", "the cart CSV goes with the URScript program", "add --urscript OUT.script")
+        chosen = {"urscript": urscript, "ros2": ros2, "rosbag": rosbag}
+        for flag, name, needs, takes in _EXPORT_OPTIONS:
+            if _given(ctx, name) and all(chosen[o] is None for o in needs):
+                raise UsageError(flag, f"it goes with {takes}", f"add {' or '.join(f'--{o}' for o in needs)} "
+                                 "OUT, or leave it out")
+        if urscript is not None and servoj_t is None and 1.0 / rate > ur.SERVOJ_T_MAX:
+            raise UsageError("--rate", f"at {rate:g} Hz the controller period ({1.0 / rate:g} s) is longer than "
+                             f"servoj's t may be ({ur.SERVOJ_T_MAX:g} s)",
+                             "give the controller's rate, e.g. --rate 125 (CB3) or --rate 500 (e-series)")
         if output is not None and not output.isdigit():
             raise UsageError("--start-output", f"'{start_output}' is not an output number",
                              "give a standard digital output 0..7, or none")
@@ -497,11 +523,13 @@ def export(
             ("--start-output", lambda: ur.check_digital(output_number, "the start output"),
              "give a standard digital output 0..7, or none"),
             ("--cart-delay", lambda: ur.check_cart_delay(delay), "e.g. --cart-delay 0.1"),
+        ] if urscript is not None else []
+        checks += [
             ("--max-points", lambda: ros2_out.check_max_points(max_points), "e.g. --max-points 1000"),
             ("--rail-joint", lambda: list(map(ros2_out.check_joint_name, rail_names or ())),
              "e.g. --rail-joint rail, or --rail-joint rail_x,rail_y on two cart axes"),
             ("--topic", lambda: ros2_out.check_topic(topic), f"e.g. --topic {ros2_out.DEFAULT_TOPIC}"),
-        ]
+        ] if ros2 is not None or rosbag is not None else []
         for flag, check, hint in checks:
             try:
                 check()

@@ -68,10 +68,38 @@ def test_export_option_errors_are_usage_errors(tmp_path, args, option, words):
 
     goal = tmp_path / "goal.yaml"
     result = CliRunner().invoke(app, ["export", str(PAPER), "--urscript", str(tmp_path / "p.script"),
-                                      "--ros2", str(goal), *args])
+                                      "--ros2", str(goal), "--rosbag", str(tmp_path / "bag"), *args])
     assert result.exit_code == 2, result.output
     assert f"error: {option}: " in result.output and words in result.output, result.output
     assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--ros2", "g.yaml", "--servoj-t", "0.016"], "--servoj-t: it goes with the URScript program (add --urscript "
+                                                  "OUT, or leave it out)"),
+    (["--ros2", "g.yaml", "--gain", "300"], "--gain: it goes with the URScript program (add --urscript OUT, or "
+                                            "leave it out)"),
+    (["--urscript", "p.script", "--max-points", "50"], "--max-points: it goes with the ROS 2 trajectory (add "
+                                                       "--ros2 or --rosbag OUT, or leave it out)"),
+    (["--ros2", "g.yaml", "--topic", "/a"], "--topic: it goes with the ROS 2 bag (add --rosbag OUT, or leave it "
+                                            "out)"),
+    ([], "export: nothing to export (give --urscript, --ros2 or --rosbag (or several))"),
+    (["--urscript", "p.script", "--rate", "4"], "--rate: at 4 Hz the controller period (0.25 s) is longer than "
+                                                "servoj's t may be (0.2 s) (give the controller's rate, e.g. --rate "
+                                                "125 (CB3) or --rate 500 (e-series))"),
+])
+def test_an_option_of_another_output_or_a_rate_servoj_cannot_take_is_refused(tmp_path, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(app, ["export", str(PAPER), *args])
+    assert result.exit_code == 2, result.output
+    assert result.output == f"error: {message}\n"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_ros2_export_at_a_low_rate_is_not_held_to_servoj(tmp_path):
+    result = CliRunner().invoke(app, ["-q", "export", str(PAPER), "--ros2", str(tmp_path / "g.yaml"), "--rate", "4"])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "g.yaml").read_text().startswith("# FollowJointTrajectory goal")
 
 
 def test_export_rate_must_be_positive(tmp_path):
@@ -92,7 +120,7 @@ def test_export_output_errors(tmp_path):
 
     runner = CliRunner()
     result = runner.invoke(app, ["export", str(PAPER)])
-    assert result.exit_code == 2 and "--urscript: nothing to export" in result.output
+    assert result.exit_code == 2 and "export: nothing to export" in result.output
     result = runner.invoke(app, ["export", str(PAPER), "--ros2", str(tmp_path / "g.yaml"),
                                  "--cart-csv", str(tmp_path / "c.csv")])
     assert result.exit_code == 2 and "--cart-csv: the cart CSV goes with the URScript program" in result.output
