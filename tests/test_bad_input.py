@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import errno
 import json
+import math
 import os
 import re
 import subprocess
@@ -283,8 +284,8 @@ CASES = [
     case("missing-version", "version: 1\n", "",
          ("1:1", "version: missing required key 'version' (write 'version: 1')")),
     *[case(f"version-{v}", "version: 1", f"version: {v}",
-           ("1:10", f"version: unsupported version {shown} (this cobotplan reads 'version: 1')"))
-      for v, shown in (("2", "2"), ("true", "true"), ("1.0", "1"), ('"1"', "'1'"))],
+           ("1:10", f"version: unsupported version {shown} (this cobotplan reads 'version: 1', a whole number)"))
+      for v, shown in (("2", "2"), ("true", "true"), ("1.0", "1.0"), ('"1"', "'1'"))],
     # -- counts ----------------------------------------------------------------------------
     case("six-joints", "[0.52, -1.10, -1.7272, 0.7, -1.0, 1.5951, -0.0311]",
          "[0.52, -1.10, -1.7272, 0.7, -1.0, 1.5951]",
@@ -477,6 +478,8 @@ CASES = [
     case("pose-in-mm", "    move: line", "    pose: [1200, 0, 900, 0, 0, 0]\n    move: line",
          ("1200", f"waypoints[1].pose[0]: waypoint 'P2': 1200 m is more than 1000 m from the world origin: "
                   f"no cell is that large ({MM})")),
+    case("wrist-at-a-rounded-right-angle", "radius: 0.2", "radius: 0.2\n  wrist: 1.5708",
+         ("wrist: |1.5708", f"singularity.wrist: must be < {math.pi / 2!r} rad, got 1.5708 rad ({WRIST}; {DEG})")),
     case("wrist-in-deg", "radius: 0.2", "radius: 0.2\n  wrist: 10",
          ("wrist: |10", f"singularity.wrist: must be < 1.5708 rad, got 10 rad ({WRIST}; {DEG})")),
     case("joint-in-deg", "[0.5, -1.235,", "[0.5, -70.8,",

@@ -307,7 +307,13 @@ def _translate(err: Mapping[str, Any], data: Any, units: Units, axes: int) -> li
         if quantity == "angle" and units.angle == "rad" and isinstance(value, (int, float)) \
                 and _satisfies(math.radians(value), op, bound):
             hint = f"{hint}; {DEG_HINT}" if hint else DEG_HINT
-        return [(loc, f"must be {op} {shown}, got {_number(value, quantity, units)}", hint, False)]
+        got = _number(value, quantity, units)
+        limit = bound if quantity is None else units.from_si(bound, quantity)
+        if got == shown and isinstance(value, (int, float)) and not isinstance(value, bool) and value != limit:
+            # rounding shows the two alike (1.5708 < 1.5708): show them to the digit they differ at
+            unit = "" if quantity is None else f" {units.name(quantity)}"
+            shown, got = f"{limit!r}{unit}", f"{float(value)!r}{unit}"
+        return [(loc, f"must be {op} {shown}, got {got}", hint, False)]
     if kind in ("tuple_type", "list_type"):
         return [(loc, f"expected a list, got {describe(value)}", hint, False)]
     if kind in ("model_type", "model_attributes_type", "dict_type"):
@@ -325,8 +331,8 @@ def _translate(err: Mapping[str, Any], data: Any, units: Units, axes: int) -> li
         guess = did_you_mean(value, re.findall(r"'([^']*)'", expected)) if isinstance(value, str) else ""
         return [(loc, f"{describe(value)} is not allowed{guess}", hint or f"expected {expected}", False)]
     if kind == "unsupported_version":
-        return [(loc, f"unsupported version {describe(value)}",
-                 "this cobotplan reads 'version: 1'", False)]
+        shown = repr(value) if isinstance(value, float) else describe(value)  # 1.0, not 1
+        return [(loc, f"unsupported version {shown}", "this cobotplan reads 'version: 1', a whole number", False)]
     message = str(err.get("msg", "invalid value"))
     for prefix in ("Value error, ", "Assertion failed, "):
         message = message.removeprefix(prefix)
