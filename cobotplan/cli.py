@@ -13,6 +13,7 @@ import os
 import re
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
@@ -515,7 +516,7 @@ def export(
             raise UsageError("--start-output", f"'{start_output}' is not an output number",
                              "give a standard digital output 0..7, or none")
         output_number = None if output is None else int(output)
-        checks = [
+        checks: list[tuple[str, Callable[[], object], str]] = [
             ("--servoj-t", lambda: ur.servo_steps(1.0 / rate if servoj_t is None else servoj_t, 1.0 / rate),
              f"e.g. --servoj-t {1.0 / rate:g} (one period at {rate:g} Hz)"),
             ("--lookahead", lambda: ur.check_lookahead(lookahead), "e.g. --lookahead 0.1"),
