@@ -108,3 +108,63 @@ def test_speed_needed_matches_the_exact_minimum():
         assert _propagate(lo, hi, xs, xe, got * dt * (1 + 1e-7) + 1e-13)[0]
         if want > 1e-9:
             assert not _propagate(lo, hi, xs, xe, want * dt * (1 - 1e-7))[0]
+
+
+# -- a waypoint where the flange rests but the cart cannot -------------------------------------------------------
+
+
+def _ur5_arc_with(max_acceleration: float, folder):
+    from pathlib import Path
+
+    from cobotplan.program import load_program
+
+    text = (Path(__file__).resolve().parent.parent / "programs" / "ur5_arc.yaml").read_text()
+    assert "  limits: [0.0, 1.0]\n" in text
+    path = folder / f"ur5_arc_{max_acceleration:g}.yaml"
+    path.write_text(text.replace("  limits: [0.0, 1.0]\n",
+                                 f"  limits: [0.0, 1.0]\n  max_acceleration: {max_acceleration}\n"))
+    return load_program(path)
+
+
+def test_a_cart_that_cannot_stop_where_the_flange_rests_passes_there_moving(tmp_path):
+    """ur5_arc rests the flange at B (quintic, then trapezoidal). From rest at A, a cart that also rests
+    at B must cover B - A in the 6 s of segment 1 with at least 4 (B - A) / T² of acceleration (half the
+    time speeding up, half slowing down); under a lower limit the law passes B moving, and the rows keep
+    the limit, the taught joints at B and the flange at rest there."""
+    from cobotplan.plan import plan_program
+
+    program = _ur5_arc_with(0.005, tmp_path)
+    a_wp, b_wp = program.waypoints[0], program.waypoints[1]
+    duration = b_wp.duration
+    rest_to_rest = 4 * abs(b_wp.joints[0] - a_wp.joints[0]) / duration**2
+    assert rest_to_rest == pytest.approx(0.00556, abs=1e-5) and rest_to_rest > 0.005
+    plan = plan_program(program)
+    assert plan.ok, plan.findings
+    traj = plan.trajectory
+    k = int(np.flatnonzero(np.isclose(traj.times, duration, rtol=0, atol=1e-12))[0])
+    np.testing.assert_array_equal(traj.joints[k], b_wp.joints)  # the taught joints at B, exactly
+    speed = (traj.joints[k + 1, 0] - traj.joints[k - 1, 0]) / (traj.times[k + 1] - traj.times[k - 1])
+    assert abs(speed) > 1e-3  # the cart passes B at speed ...
+    arm = (traj.joints[k + 1, 1:] - traj.joints[k - 1, 1:]) / (traj.times[k + 1] - traj.times[k - 1])
+    assert np.abs(arm).max() > 1e-3  # ... so the arm moves there too ...
+    flange = plan.robot.flange_positions_world(traj.joints[k - 1:k + 2])
+    cart_moves = abs(traj.joints[k + 1, 0] - traj.joints[k - 1, 0])
+    assert np.linalg.norm(flange[2] - flange[0]) < 0.05 * cart_moves  # ... and the flange is (nearly) still
+    # the cart's acceleration from its rows (second differences), from rest before A
+    x, t = traj.joints[:, 0], traj.times
+    accel = np.diff(np.diff(x) / np.diff(t)) / (0.5 * (t[2:] - t[:-2]))
+    assert np.abs(accel).max() <= 0.005 * (1 + 1e-3)
+    warning = [w for _, w in plan.warnings if "passes" in w]
+    assert warning == [f"at waypoint B (t = 6 s) the flange rests but the cart passes at {abs(speed):.3g} m/s: no "
+                       "cart law within the cart's limits stops there, so the arm moves to hold the flange still"]
+
+
+def test_a_cart_that_rests_where_it_can_is_not_warned_about_and_a_lower_limit_is_refused(tmp_path):
+    from cobotplan.findings import Reason
+    from cobotplan.plan import plan_program
+
+    plan = plan_program(_ur5_arc_with(0.01, tmp_path))
+    assert plan.ok and not [w for _, w in plan.warnings if "passes" in w]
+    assert plan.segments[0].cart.at(np.array([6.0]))[1][0] == 0.0 == plan.segments[1].cart.at(np.array([6.0]))[1][0]
+    refused = plan_program(_ur5_arc_with(0.004, tmp_path))
+    assert not refused.ok and {f.reason for f in refused.findings} == {Reason.CART_LIMITS}

@@ -492,3 +492,27 @@ def test_grid_dynamic_programme_agrees(ur10, monkeypatch, side, velocity, travel
         mine = cost(law, case.problem)
         dt = times[1] - times[0]
         assert -0.02 * mine <= reference - mine <= STEPS * GRID**2 / (2 * dt) + 0.02 * mine
+
+
+@pytest.mark.parametrize("acceleration, passes", [(0.005, True), (0.01, False)])
+def test_a_carriage_that_cannot_stop_where_the_flange_rests_passes_there_moving(acceleration, passes):
+    """ur5_arc on two axes (y held within a millimetre) rests the flange at B: resting the carriage there too
+    needs 4 (B - A) / T² = 0.00556 m/s² in segment 1, so under 0.005 it passes B moving (the one-axis
+    corridor does the same), and under 0.01 it rests there."""
+    from cobotplan.plan import prepare, problem_for
+    from cobotplan.program import load_program
+
+    prog = load_program("programs/ur5_arc.yaml")
+    robot, motions = prepare(prog)
+    one = problem_for(prog, robot, motions).replace(acceleration_limits=(acceleration,))
+    robot2 = Robot(robot.name, robot.model, robot.flange, robot.mount, robot.tcp, axes=2)
+    planar_motions = tuple(dataclasses.replace(m, q_start=np.insert(m.q_start, 1, 0.0),
+                                               q_end=np.insert(m.q_end, 1, 0.0)) for m in motions)
+    two = CartProblem(robot2, planar_motions, (one.rail, (-1e-3, 1e-3)), (None, None),
+                      (acceleration, acceleration), one.clearance)
+    for law in (one_axis.solve(one), solve(two)):
+        first, second = law.segments
+        assert not isinstance(first, Finding) and not isinstance(second, Finding), first
+        speed = np.abs(np.atleast_1d(first.at(np.array([motions[0].t1]))[1][0])).max()
+        assert (speed > 1e-3) == passes, speed
+    check_law(two, law)

@@ -482,8 +482,9 @@ UR10, paper-like sweep across the front of joint 1's axis, but fast (6 s,
 trapezoidal timing, flange up to 0.21 m/s) and with tight cart limits:
 max_velocity 0.06 m/s and max_acceleration 0.12 m/s^2. Without limits the corridor
 law would move the cart at about 0.064 m/s and accelerate at about 0.14 m/s^2 in
-segment 1; with them both limits are reached (0.055 m/s with 0.1 m/s^2 would be
-infeasible). The CSV's cart speed and per-segment acceleration stay within them.""",
+segment 1; with them both limits are reached (with 0.1 m/s^2, 0.05 m/s still plans,
+the cart passing S2 moving; getting round the region needs 0.0495 m/s). The CSV's cart
+speed and per-segment acceleration stay within them.""",
         model="ur10", rail=(0.0, 1.0), radius=0.2, step=0.02,
         max_velocity=0.06, max_acceleration=0.12,
         reference=(-1.2, -1.6, 1.6, -1.57, -1.57, 0.0),

@@ -10,8 +10,11 @@ the cart rests: a banded QP minimises ∫ ẋ² + τ² ẍ² dt subject to the c
 constraint sample, the taught q0 at every waypoint, the cart's speed and acceleration
 limits on every piece (exact or sufficient on the whole piece), and continuity of
 position and speed across interior waypoints (the spline is C1). The cart rests at a
-waypoint only where the flange rests on both sides of it, and at the program's ends
-when it has an acceleration limit (it stands still before and after).
+waypoint where the flange rests on both sides of it, and at the program's ends when it has
+an acceleration limit (it stands still before and after). Where the limits admit no law
+that rests at such an interior waypoint, the cart passes it moving (the arm holds the
+flange still; the plan warns of it): a program is refused for the cart's limits only when
+no law of the whole program, resting only where it must, exists.
 
 Between constraint samples the law is checked by :func:`.region.clearance_between`; where
 the flange would come too close the rows keep more clearance and the law is solved again.
@@ -190,8 +193,8 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0, full: bool = True
 # -- the whole program: runs of segments and their spline ------------------------------------
 
 
-def _rests(problem: CartProblem) -> list[bool]:
-    """Per waypoint, whether the cart rests there."""
+def rests(problem: CartProblem) -> list[bool]:
+    """Per waypoint, whether the cart rests there (where the limits allow: module docstring)."""
     motions = problem.motions
     ends = problem.max_acceleration is not None
     rest = [ends or motions[0].timing_law in REST_TIMINGS]
@@ -262,9 +265,9 @@ def solve(problem: CartProblem) -> CartLaw:
     count = len(problem.motions)
     extra = [0.0] * count
     full = [False] * count
-    rest = _rests(problem)
+    rest = rests(problem)
     iterations = 0
-    for _ in range(BETWEEN_ROUNDS + count + 1):
+    for _ in range(BETWEEN_ROUNDS + 2 * count + 1):
         corridors: dict[int, Corridor] = {}
         out: list[SegmentLaw | Finding | None] = [None] * count
         again = False
@@ -298,7 +301,11 @@ def solve(problem: CartProblem) -> CartLaw:
                 lazy = [j for j in run if not full[j]]
                 for j in lazy:
                     full[j] = True
-                again = again or bool(lazy)
+                # no law rests at the run's ends: let the cart pass its interior resting ends moving
+                ends = [w for w in (run[0], run[-1] + 1) if 0 < w < count and rest[w]]
+                for w in ends:
+                    rest[w] = False
+                again = again or bool(lazy) or bool(ends)
                 for j in run:
                     out[j] = _limits_finding(problem, j)
                 continue

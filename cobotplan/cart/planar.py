@@ -15,9 +15,9 @@ the flange relative to the axis with the carriage at (0, 0). The law keeps
   band* below;
 * c inside the box of axis travel, which in ρ moves with the flange;
 * each axis within its speed and acceleration limits; the taught carriage position at every
-  waypoint; position and speed continuous across interior waypoints; rest only where the
-  flange rests (and at the program's ends when an axis has an acceleration limit), exactly
-  as the one-axis corridor (:mod:`.corridor`).
+  waypoint; position and speed continuous across interior waypoints; rest where the flange
+  rests (and at the program's ends when an axis has an acceleration limit) unless the limits
+  admit no such law, exactly as the one-axis corridor (:mod:`.corridor`).
 
 **Winding.** With one axis the base passes the flange below or above; with two it may go
 round it any number of times. Joint 1 turns with ρ's angle (plus a term of |ρ| alone), so
@@ -722,7 +722,8 @@ def _xy(q) -> str:
 
 def _rests(problem) -> list[bool]:
     """Per waypoint, whether the carriage rests there (as :mod:`.corridor`: where the flange rests on
-    both sides, and at the program's ends when an axis has an acceleration limit)."""
+    both sides, where the limits allow, and at the program's ends when an axis has an acceleration
+    limit)."""
     motions = problem.motions
     ends = any(a is not None for a in problem.acceleration_limits)
     rest = [ends or motions[0].timing_law in REST_TIMINGS]
@@ -1171,7 +1172,7 @@ def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Fi
     velocity, acceleration = _limits(problem)
     iterations, programs, converged_all = 0, 0, True
     out: list[SegmentLaw | Finding | None] = [None] * count
-    for _round in range(one_axis.BETWEEN_ROUNDS):
+    for _round in range(one_axis.BETWEEN_ROUNDS + count):
         geometry: dict[int, Geometry] = {}
         out = [None] * count
         for j in range(count):
@@ -1203,6 +1204,11 @@ def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Fi
                 finding = _limits_finding(problem, run, data, velocity, acceleration)
                 for j in run:
                     out[j] = dataclasses.replace(finding, segment=problem.motions[j].index)
+                # no law rests at the run's ends: let the carriage pass its interior resting ends moving
+                ends = [w for w in (run[0], run[-1] + 1) if 0 < w < count and rest[w]]
+                for w in ends:
+                    rest[w] = False
+                dipped = dipped or bool(ends)
                 continue
             converged_all &= solved.converged
             spline = solved.spline
