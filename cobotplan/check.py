@@ -23,6 +23,7 @@ from .ik import base_targets, solve
 from .motion import SegmentMotion
 from .plan import Plan, plan_prepared, prepare
 from .program import load_program
+from .program.units import Quantity
 from .robot import Robot
 from .threshold import boundary, quote
 from .verify import branch_geometry, cart_columns
@@ -138,6 +139,35 @@ def reachable_end_joints(plan: Plan, j: int, turns: tuple[int, ...]) -> list[np.
     return out
 
 
+#: Decimals fewer than SI's that a written unit needs for the same resolution (1e-4 m is 0.1 mm;
+#: 1e-4 rad is 0.006 deg).
+FEWER_DECIMALS = {"mm": 3, "deg": 1}
+
+
+def _show(plan: Plan, value: float, quantity: Quantity, up: bool, digits: int = 4, significant: bool = False) -> str:
+    """An SI value [m, rad, m/s, m/s^2] as the program writes it, with its unit, rounded toward the
+    passing side (:func:`.threshold.quote`: ``up`` for an "at least")."""
+    units = plan.program.units
+    name = units.name(quantity)
+    if not significant:
+        digits = max(0, digits - FEWER_DECIMALS.get(name.split("/")[0], 0))
+    return f"{quote(units.from_si(value, quantity), digits, up, significant)} {name}"
+
+
+def _span(plan: Plan, lo: float, hi: float) -> str:
+    """A range of cart positions [m] as the program writes them, rounded inward: ``[380.7, 512.3] mm``."""
+    low, high = _show(plan, lo, "length", up=True), _show(plan, hi, "length", up=False)
+    return f"[{low.split()[0]}, {high.split()[0]}] {plan.program.units.length}"
+
+
+def _joints(plan: Plan, q: np.ndarray) -> str:
+    """A waypoint's joints as the program writes them: the cart's axes in its length unit, the arm's in its angle."""
+    units, axes = plan.program.units, plan.robot.axes
+    values = [units.from_si(float(v), "length" if i < axes else "angle") for i, v in enumerate(q)]
+    return "[" + ", ".join(f"{v:.{4 - FEWER_DECIMALS.get(units.name('length' if i < axes else 'angle'), 0)}f}"
+                           for i, v in enumerate(values)) + "]"
+
+
 def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
     result, problem = plan.segments[j], plan.problem
     assert problem is not None
@@ -147,22 +177,22 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
     motion = result.motion
     reg, rail = problem.regions[j], problem.rail
     cart_start, cart_end = float(motion.q_start[0]), float(motion.q_end[0])
-    shrink = f"or shrink singularity.radius below {quote(r_max, 4, up=False)} m" if r_max > 0 else ""
+    shrink = _shrink(plan, j, r_max) if reason in (Reason.START_INSIDE, Reason.END_INSIDE, Reason.CROSSING) else ""
     a, b = motion.start_name, motion.end_name
     out = []
     if reason in (Reason.START_INSIDE, Reason.END_INSIDE):
         k, name = (0, a) if reason == Reason.START_INSIDE else (-1, b)
-        ranges = " or ".join(filter(None, (_side_range(reg, k, side, rail) for side in (BELOW, ABOVE))))
+        ranges = " or ".join(filter(None, (_side_range(plan, reg, k, side, rail) for side in (BELOW, ABOVE))))
         if ranges:
             out.append(f"re-teach waypoint '{name}' with the cart at {ranges} (same flange pose), "
-                       f"within the rail [{rail[0]:g}, {rail[1]:g}] m")
+                       f"within the rail {plan.program.units.show_list(rail, 'length')}")
         else:
             out.append(f"re-teach waypoint '{name}' with the flange farther from joint 1's axis: no cart "
                        "position on the rail clears it")
     elif reason == Reason.CROSSING:
         side_a, side_b = reg.side(0, cart_start), reg.side(-1, cart_end)
         for k, name, other, side in ((-1, b, a, side_a), (0, a, b, side_b)):
-            where = _side_range(reg, k, side, rail)
+            where = _side_range(plan, reg, k, side, rail)
             if where:
                 out.append(f"re-teach waypoint '{name}' on the same side of the axis as '{other}': "
                            f"cart at {where}")
@@ -171,9 +201,11 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
             span = blob.span
             options = []
             if blob.forced in (None, BELOW) and not reg.fits_rail(blob, BELOW, rail):
-                options.append(f"lower cart.limits[0] below {quote(float(np.min(reg.lower[span])), 4, up=False)} m")
+                lowest = _show(plan, float(np.min(reg.lower[span])), "length", up=False)
+                options.append(f"lower cart.limits[0] below {lowest}")
             if blob.forced in (None, ABOVE) and not reg.fits_rail(blob, ABOVE, rail):
-                options.append(f"raise cart.limits[1] above {quote(float(np.max(reg.upper[span])), 4, up=True)} m")
+                highest = _show(plan, float(np.max(reg.upper[span])), "length", up=True)
+                options.append(f"raise cart.limits[1] above {highest}")
             if len(options) == (1 if blob.forced is not None else 2):
                 out.append(" or ".join(options) + ", or re-teach the waypoints farther from joint 1's axis")
                 break
@@ -183,14 +215,14 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
         finding = result.finding
         ends = reachable_end_joints(plan, j, finding.turns if finding else ())
         for q in ends:
-            out.append(f"re-teach waypoint '{b}' with joints [{', '.join(f'{v:.4f}' for v in q)}] "
+            out.append(f"re-teach waypoint '{b}' with joints {_joints(plan, q)} "
                        "(what the arm reaches on a side the cart can pass)")
         if not ends and result.joints is not None:  # the rows arrive, with some joints a turn off
             reached = result.joints[-1]
             off = [name for name, got, want in zip((*plan.robot.cart_names, *plan.robot.joint_names), reached,
                                                    motion.q_end)
                    if abs(got - want) > 1e-6]
-            out.append(f"re-teach waypoint '{b}' with joints [{', '.join(f'{v:.4f}' for v in reached)}] "
+            out.append(f"re-teach waypoint '{b}' with joints {_joints(plan, reached)} "
                        f"({', '.join(off)} as the arm arrives: the taught value is a turn away)")
         elif not ends:
             out.append(f"re-teach waypoint '{b}' with joint 1 (and the wrist joints that follow it) a turn "
@@ -245,9 +277,10 @@ def _reach_hints(plan: Plan, j: int) -> list[str]:
     if not free:
         return [advice + f": at t = {t:.3f} s no cart position reaches the flange's pose (it is beyond the arm's reach "
                 "in that configuration)"]
-    where = " or ".join(f"[{p:.4f}, {q:.4f}] m" for p, q in free)
+    where = " or ".join(_span(plan, p, q) for p, q in free)
     return [f"at t = {t:.3f} s the arm reaches the flange's pose in its taught configuration with the cart at {where}, "
-            f"off the rail [{lo:g}, {hi:g}] m: widen cart.limits to include it, or {advice} on the rail"]
+            f"off the rail {plan.program.units.show_list((lo, hi), 'length')}: widen cart.limits to include it, or "
+            f"{advice} on the rail"]
 
 
 def _planar_hints(plan: Plan, j: int, r_max: float) -> list[str]:
@@ -260,8 +293,10 @@ def _planar_hints(plan: Plan, j: int, r_max: float) -> list[str]:
     if reason is None:
         return []
     (x_lo, x_hi), (y_lo, y_hi) = problem.travel
-    travel = f"the travel [{x_lo:g}, {x_hi:g}] x [{y_lo:g}, {y_hi:g}] m"
-    shrink = f"or shrink singularity.radius below {quote(r_max, 4, up=False)} m" if r_max > 0 else ""
+    units = plan.program.units
+    travel = (f"the travel {units.show_list((x_lo, x_hi), 'length').split(' ')[0]} x "
+              f"{units.show_list((y_lo, y_hi), 'length')}")
+    shrink = _shrink(plan, j, r_max) if reason in (Reason.START_INSIDE, Reason.END_INSIDE, Reason.CROSSING) else ""
     out = []
     if reason in (Reason.START_INSIDE, Reason.END_INSIDE):
         k, name, q = (0, motion.start_name, motion.q_start) if reason == Reason.START_INSIDE else \
@@ -272,8 +307,11 @@ def _planar_hints(plan: Plan, j: int, r_max: float) -> list[str]:
             out.append(f"re-teach waypoint '{name}' with the flange farther from joint 1's axis: no carriage position "
                        f"in {travel} clears it")
         else:
-            out.append(f"re-teach waypoint '{name}' with the carriage at ({where[0]:.4f}, {where[1]:.4f}) m, the "
-                       f"nearest position in {travel} that keeps the flange {problem.clearance:.4f} m from joint 1's "
+            decimals = 4 - FEWER_DECIMALS.get(units.length, 0)
+            x, y = (units.from_si(float(v), "length") for v in where)
+            out.append(f"re-teach waypoint '{name}' with the carriage at ({x:.{decimals}f}, {y:.{decimals}f}) "
+                       f"{units.length}, the nearest position in {travel} that keeps the flange "
+                       f"{units.from_si(problem.clearance, 'length'):.{decimals}f} {units.length} from joint 1's "
                        "axis (same flange pose)")
     elif reason in (Reason.CROSSING, Reason.RAIL):
         out.append(f"widen cart.limits (now {travel}) so the base can pass round the flange, or re-teach the "
@@ -347,16 +385,18 @@ def _limit_hints(plan: Plan, j: int) -> list[str]:
     problem = plan.problem
     assert problem is not None
     out = []
-    for key, name, unit in (("velocity_limits", "max_velocity", "m/s"), ("acceleration_limits", "max_acceleration",
-                                                                          "m/s^2")):
+    limits: tuple[tuple[str, str, Quantity], ...] = (("velocity_limits", "max_velocity", "velocity"),
+                                                     ("acceleration_limits", "max_acceleration", "acceleration"))
+    for key, name, quantity in limits:
         for axis, value in enumerate(getattr(problem, key)):
             if not value:
                 continue
             least = _least(plan, j, key, axis)
             which = "" if problem.axes == 1 else f" of {plan.robot.cart_names[axis]}"
             if least is not None:
-                shown = quote(least, 4, up=True, significant=True)
-                out.append(f"raise cart.{name}{which} to at least {shown} {unit} (from {value:g} {unit})")
+                shown = _show(plan, least, quantity, up=True, significant=True)
+                out.append(f"raise cart.{name}{which} to at least {shown} (from "
+                           f"{plan.program.units.show(value, quantity)})")
     if not out:
         out.append("the cart's limits do not explain it: re-teach the waypoints so the cart need not move as far")
     return out
@@ -391,13 +431,14 @@ def _band_hints(plan: Plan, j: int, reason: Reason) -> list[str]:
         found = arm.forbidden_intervals(robot, flange, int(arm.branch_of(robot.analytic, q[problem.axes:])),
                                         problem.wrist, problem.elbow, rail=problem.rail)
         free = _complement(found.lower[0], found.upper[0], problem.rail)
-        where = " or ".join(f"[{lo:.4f}, {hi:.4f}] m" for lo, hi in free)
+        where = " or ".join(_span(plan, lo, hi) for lo, hi in free)
         out.append(f"waypoint '{name}' is taught with |sin q{joint + 1}| = {value:.4f}: re-teach it with the cart at "
                    + (f"{where} (the same tool pose)" if where else "a pose farther from the band (no cart position "
                       "on the rail clears it)"))
     largest = _largest_band(plan, j, key)
     if largest is not None:
-        out.append(f"or set singularity.{key} to at most {quote(largest, 4, up=False)} rad (from {band:g} rad)")
+        out.append(f"or set singularity.{key} to at most {_show(plan, largest, 'angle', up=False)} (from "
+                   f"{plan.program.units.show(band, 'angle')})")
     return out
 
 
@@ -411,6 +452,33 @@ def _complement(lower: np.ndarray, upper: np.ndarray, rail: tuple[float, float])
     if start < rail[1]:
         pieces.append((start, rail[1]))
     return [(a, b) for a, b in pieces if b > a]
+
+
+def _shrink(plan: Plan, j: int, r_max: float) -> str:
+    """The hint to shrink singularity.radius, below the largest radius [m] with which segment ``j``
+    gets a corridor law: ``r_max`` (the geometry's bound) when the cart's limits allow it, else
+    less (bisection); empty when none passes."""
+    problem = plan.problem
+    assert problem is not None
+    margin = float(plan.program.singularity.margin)
+
+    def passes(radius: float) -> bool:
+        return _passes(plan, j, problem.replace(clearance=radius + margin))
+
+    if r_max <= 0.0:
+        return ""
+    # "below r_max": the geometry's bound itself is where the clearance is only just kept
+    largest = r_max if passes(r_max * (1.0 - 1e-6)) else None
+    if largest is None:
+        smallest = solve_cart(problem.replace(clearance=SMALLEST_RADIUS * r_max + margin), "corridor").segments[j]
+        if isinstance(smallest, Finding):
+            return f"shrinking singularity.radius alone does not help (at any radius: {smallest.reason.value})"
+        largest = boundary(passes, SMALLEST_RADIUS * r_max, r_max, HINT_BISECTIONS)
+    return f"or shrink singularity.radius below {_show(plan, largest, 'length', up=False)}"
+
+
+#: The least radius, as a part of the geometry's bound, that the radius hint tries.
+SMALLEST_RADIUS = 1e-3
 
 
 def _largest_band(plan: Plan, j: int, key: str) -> float | None:
@@ -458,12 +526,12 @@ def _least_duration(plan: Plan, j: int) -> float | None:
     return boundary(passes, high, low, DURATION_BISECTIONS)
 
 
-def _side_range(reg: Region, k: int, side: int, rail: tuple[float, float]) -> str:
+def _side_range(plan: Plan, reg: Region, k: int, side: int, rail: tuple[float, float]) -> str:
     """The cart positions on ``side`` of the forbidden interval at sample k, within the rail."""
     edge = reg.edge(k, side)
     if side == BELOW:
-        return f"q0 < {quote(edge, 4, up=False)} m" if edge > rail[0] else ""
-    return f"q0 > {quote(edge, 4, up=True)} m" if edge < rail[1] else ""
+        return f"q0 < {_show(plan, edge, 'length', up=False)}" if edge > rail[0] else ""
+    return f"q0 > {_show(plan, edge, 'length', up=True)}" if edge < rail[1] else ""
 
 
 def _warnings(robot: Robot, motion: SegmentMotion, joints: np.ndarray) -> list[str]:

@@ -314,3 +314,40 @@ def test_check_plan_refuses_a_plan_of_another_method():
     plan = plan_program(load_program(PROGRAMS / "paper_ur10_line.yaml"), "linear")
     with pytest.raises(ValueError, match="check needs a corridor plan at the planner's grid, got linear"):
         check_plan(plan)
+
+
+MM_DEG = Path(__file__).resolve().parent.parent / "programs" / "ur10e_tool_mm_deg.yaml"
+
+
+def _mm_deg_variant(tmp_path: Path, old: str, new: str) -> Path:
+    text = MM_DEG.read_text()
+    assert old in text
+    path = tmp_path / f"mm_deg_{len(list(tmp_path.iterdir()))}.yaml"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+def test_hints_quote_the_program_s_own_units_and_the_values_they_quote_pass(tmp_path):
+    """A program in mm and deg gets its hints in mm and deg (the contract: messages quote values as the
+    program writes them); the radius and the band a hint quotes, written back into the program, pass."""
+    inside = _mm_deg_variant(tmp_path, "  radius: 200\n", "  radius: 400\n")
+    _, doc = run_json(inside)
+    hints = doc["programs"][0]["segments"][0]["hints"]
+    assert hints[0].startswith("re-teach waypoint 'A' with the cart at q0 < ")
+    assert "within the rail [0, 1500] mm" in hints[0]
+    cart = float(hints[0].split("q0 < ")[1].split(" mm")[0])
+    assert 100 < cart < 1500  # millimetres, not metres
+    radius = hints[-1].removeprefix("or shrink singularity.radius below ")
+    assert radius.endswith(" mm")
+    shrunk = _mm_deg_variant(tmp_path, "  radius: 200\n", f"  radius: {radius.split()[0]}\n")
+    _, doc = run_json(shrunk)
+    assert doc["programs"][0]["segments"][0]["feasible"], doc
+    band = _mm_deg_variant(tmp_path, "  radius: 200\n", "  radius: 200\n  wrist: 89.9\n")
+    _, doc = run_json(band)
+    hint = next(h for s in doc["programs"][0]["segments"] for h in s["hints"] if "singularity.wrist" in h)
+    largest, was = hint.removeprefix("or set singularity.wrist to at most ").split(" (from ")
+    assert was == "89.9 deg)" and largest.endswith(" deg")
+    assert 10 < float(largest.split()[0]) < 89.9  # degrees, not radians
+    passing = _mm_deg_variant(tmp_path, "  radius: 200\n", f"  radius: 200\n  wrist: {largest.split()[0]}\n")
+    _, doc = run_json(passing)
+    assert all(s["feasible"] for s in doc["programs"][0]["segments"]), doc

@@ -234,7 +234,13 @@ def test_cobotplan_max_radius_keeps_the_margin(tmp_path):
     assert [s["reason"] for s in segs] == ["end-inside", "start-inside"]
     for s in segs:
         assert s["max_radius"] == pytest.approx(distance - margin, abs=1e-6)
-        assert f"or shrink singularity.radius below {s['max_radius']:.4f} m" in s["hints"]
+        # the hint quotes the planner's own boundary, which keeps a hair more than the geometry's for the
+        # motion between samples: at most max_radius, and it passes (below)
+        (shrink,) = [h for h in s["hints"] if "singularity.radius" in h]
+        quoted = float(shrink.removeprefix("or shrink singularity.radius below ").removesuffix(" m"))
+        assert s["max_radius"] - 1e-3 <= quoted <= s["max_radius"]
+    passing = check_json(variant(path, tmp_path, "quoted", lambda d: d["singularity"].update(radius=quoted)))
+    assert passing["feasible"], passing
     lo, hi = 0.1, doc["singularity"]["radius"]
     while hi - lo > 2e-4:
         mid = 0.5 * (lo + hi)
