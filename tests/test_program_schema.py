@@ -225,6 +225,8 @@ def test_the_schema_needs_neither_pinocchio_nor_numpy():
         (1.0, 0.3, 4),
         (10.0, 1.0, 10),
         (10.0 + 1e-6, 1.0, 11),  # clearly above an integer: ceil
+        (15.0, 15.0 / (750 + 5e-7), 751),  # 5e-7 above 750: the tolerance is 1e-9 of the ratio's units, absolute
+        (15.0, 15.0 / (750 + 5e-10), 750),
         (10.0 - 1e-6, 1.0, 10),
         (0.05, 1.0, 1),  # shorter than one step: one interval
         (1e-12, 1.0, 1),
@@ -243,10 +245,10 @@ def test_interval_count_properties():
         n = interval_count(duration, step)
         ratio = duration / step
         assert n >= 1
-        assert duration / n <= step * (1 + 1e-9)
+        assert duration / n <= step * (1 + 1e-9 / n)
         if n > 1:
             assert duration / (n - 1) > step
-        if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        if abs(ratio - round(ratio)) > 1e-9:
             assert n == math.ceil(ratio)
 
 

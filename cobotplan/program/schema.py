@@ -82,7 +82,7 @@ def interval_count(duration: float, step: float) -> int:
     """n = ceil(duration / step), a ratio within 1e-9 of an integer counting as that integer."""
     ratio = duration / step
     nearest = round(ratio)
-    if abs(ratio - nearest) <= INTEGER_RATIO_TOLERANCE * max(1.0, ratio):
+    if abs(ratio - nearest) <= INTEGER_RATIO_TOLERANCE:
         return max(1, int(nearest))
     return max(1, math.ceil(ratio))
 
