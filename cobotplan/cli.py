@@ -688,13 +688,14 @@ def poses(
 
     from .errors import InputError
     from .program import load_program
-    from .robot import robot_for
+    from .robot import check_against_robot, robot_for
     from .teach import program_poses
 
     out = _out(ctx, quiet, verbose)
     try:
         prog = load_program(program)
         robot = robot_for(prog)
+        check_against_robot(prog, robot, limits=False)  # joints off their limits are shown, not refused
     except InputError as err:
         raise _input_errors(out, err) from None
     for warning in prog.warnings:

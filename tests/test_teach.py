@@ -300,6 +300,23 @@ def test_poses_marks_joints_outside_the_limits(tmp_path):
     assert [w["within_limits"] for w in doc["waypoints"]] == [False, True]
 
 
+@pytest.mark.parametrize("old, new, words", [
+    ("pose: [0.75, -0.4, 0.25,", "pose: [0.76, -0.4, 0.25,", "disagrees with the forward kinematics of its joints"),
+    ("via: [0.52, 0.0, 0.22]", "via: [0.7, 0.0, 0.2]", "is collinear with the flange positions"),
+])
+def test_poses_refuses_what_check_and_plan_refuse(tmp_path, old, new, words):
+    """A recorded pose off its joints' forward kinematics, or an arc's via on its chord, make the program
+    invalid for every command: poses says so as check does (exit 2), located at the same field."""
+    text = (ROOT / "programs" / "ur5_arc.yaml").read_text()
+    assert old in text
+    path = write(tmp_path, text.replace(old, new))
+    shown, checked = invoke(["poses", path]), invoke(["check", path])
+    assert shown.exit_code == checked.exit_code == 2, shown.output
+    errors = [line for line in shown.stderr.splitlines() if line.startswith("error: ")]
+    assert len(errors) == 1 and words in errors[0]
+    assert errors[0] in checked.stderr.splitlines()
+
+
 # -- world and pendant, both ways --------------------------------------------------------------
 
 

@@ -67,11 +67,12 @@ def _tcp_in_world(robot, cart: tuple[float, ...], arm) -> pin.SE3:
     return offset * robot.base_in_world(float(cart[0])) * robot.tcp_in_base(arm)
 
 
-def check_against_robot(program: Program, robot) -> None:
+def check_against_robot(program: Program, robot, limits: bool = True) -> None:
     """Check the taught data against the robot model.
 
     Problems: arm joints outside the model's limits (with a units hint when the
-    value looks like degrees), a recorded ``pose`` that disagrees with forward
+    value looks like degrees; not with ``limits=False``, for a command that shows
+    them instead), a recorded ``pose`` that disagrees with forward
     kinematics by more than 1 mm or 1 mrad, an arc whose ``via`` is collinear
     with or coincident with its end positions, a ``singularity.wrist`` or
     ``elbow`` band on an arm without the UR kinematic structure.
@@ -91,7 +92,7 @@ def check_against_robot(program: Program, robot) -> None:
         q = np.asarray(arm, dtype=float)
         for k in range(len(names)):
             v = q[k]
-            if not (lower[k] - eps <= v <= upper[k] + eps):
+            if limits and not (lower[k] - eps <= v <= upper[k] + eps):
                 hint = "teach a value inside the joint limits"
                 degrees = degrees_hint(float(v), float(lower[k]), float(upper[k]), units)
                 problems.append(program.problem(
