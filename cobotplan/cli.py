@@ -721,7 +721,10 @@ def _numbers(option: str, text: str, counts: tuple[int, ...], what: str) -> list
     from .errors import UsageError
     from .program.schema import MAX_MAGNITUDE
 
-    items = [t for t in re.split(r"[,\s]+", text.strip().strip("[]").strip()) if t] or [""]
+    bare = text.strip()
+    if bare.startswith("[") != bare.endswith("]") or bare.count("[") > 1 or bare.count("]") > 1:
+        raise UsageError(option, f"'{text}' has unbalanced brackets", f"give {what}, with or without one pair of []")
+    items = [t for t in re.split(r"[,\s]+", bare.removeprefix("[").removesuffix("]").strip()) if t] or [""]
     values = []
     for item in items:
         try:
@@ -900,6 +903,11 @@ def ik(
     try:
         robot, u, prog, tcp_values = _ik_robot(program, model, flange, mount, tcp, units)
         axes = prog.cart_axes_count if prog is not None else None
+        if name is not None and not name.strip():
+            raise UsageError("--name", "the waypoint's name must not be empty", "give a name, e.g. --name P3")
+        if name is not None and prog is not None and name in {w.name for w in prog.waypoints}:
+            raise UsageError("--name", f"the program already has a waypoint '{name}' (names must differ)",
+                             "give a new name, or leave --name out for the first free Pn")
         if (world is None) == (pendant is None):
             raise UsageError("--pendant" if world is not None else "--world",
                              "give --world or --pendant, not both" if world is not None else "no pose given",

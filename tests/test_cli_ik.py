@@ -78,6 +78,14 @@ def test_ik_quiet_prints_only_the_waypoint():
      "--branch: branch 0 does not reach the pose (give one of 2, 3, 4, 5)"),
     ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--branch", "8"],
      "--branch: there is no branch 8: a UR arm has branches 0..7 (give one of 2, 3, 4, 5)"),
+    ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--name", ""],
+     "--name: the waypoint's name must not be empty (give a name, e.g. --name P3)"),
+    ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--name", "B"],
+     "--name: the program already has a waypoint 'B' (names must differ) (give a new name, or leave --name out "
+     "for the first free Pn)"),
+    ([*PROG, "--cart", "500", "--world", "[1000,235,1367,159.774,-2.0318,-26.1109"],
+     "--world: '[1000,235,1367,159.774,-2.0318,-26.1109' has unbalanced brackets (give x,y,z,phi,theta,psi in mm "
+     "and deg, with or without one pair of [])"),
     ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--near", "C"],
      "--near: no waypoint 'C' in the program (give a waypoint's name (A, B) or six joints in deg)"),
     ([*PROG, "--cart", "500", "--pendant", PENDANT_A, "--near", "1,2,3"],
