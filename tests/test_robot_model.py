@@ -161,3 +161,70 @@ def test_world_poses_and_base_targets_invert_each_other(rpy):
     for part in (slice(0, 7), slice(700, 1500), slice(None)):
         np.testing.assert_array_equal(lazy[part], targets[part])
     np.testing.assert_array_equal(lazy[-1], targets[-1])
+
+
+# -- URDFs that cannot be used: what is wrong, from the file itself ------------------------------------------------
+
+
+def _urdf_program(tmp_path, urdf_text: str):
+    from pathlib import Path
+
+    paper = (Path(__file__).resolve().parent.parent / "programs" / "paper_ur10_line.yaml").read_text()
+    assert "  model: ur10\n" in paper
+    (tmp_path / "arm.urdf").write_text(urdf_text)
+    path = tmp_path / "prog.yaml"
+    path.write_text(paper.replace("  model: ur10\n", "  urdf: arm.urdf\n"))
+    return path
+
+
+def _ur10_urdf() -> str:
+    from cobotplan.robot.model import _erd_urdf
+
+    return _erd_urdf("ur10").read_text()
+
+
+def test_a_broken_urdf_is_one_message_with_the_parser_s_words_and_nothing_else_on_stderr(tmp_path):
+    import subprocess
+    import sys
+
+    path = _urdf_program(tmp_path, _ur10_urdf()[:5000])  # cut inside an element
+    done = subprocess.run([sys.executable, "-m", "cobotplan", "check", str(path)], capture_output=True, text=True)
+    assert done.returncode == 2
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1, done.stderr  # the parser's own output does not leak past the message
+    assert lines[0].startswith(f"error: {path}:") and "robot.urdf: cannot read URDF '" in lines[0]
+    assert "(the URDF parser says: " in lines[0] and "Line number=" in lines[0]
+
+
+def test_a_continuous_joint_is_named_with_its_coordinates(tmp_path):
+    from typer.testing import CliRunner
+
+    from cobotplan.cli import app
+
+    text = _ur10_urdf()
+    old = 'name="shoulder_pan_joint" type="revolute"'
+    assert old in text
+    path = _urdf_program(tmp_path, text.replace(old, 'name="shoulder_pan_joint" type="continuous"'))
+    result = CliRunner().invoke(app, ["check", str(path)])
+    assert result.exit_code == 2
+    assert ("robot: the arm must have 6 joints of one coordinate each (revolute or prismatic, with limits); this "
+            "model has 6 joint(s) and 7 coordinates: shoulder_pan_joint (continuous: 2 coordinates), "
+            "shoulder_lift_joint (revolute), elbow_joint (revolute)") in " ".join(result.output.split())
+
+
+def test_limits_no_value_satisfies_are_the_urdf_s_fault(tmp_path):
+    import re
+
+    from typer.testing import CliRunner
+
+    from cobotplan.cli import app
+
+    text = _ur10_urdf()
+    joint = re.search(r'<joint name="elbow_joint".*?</joint>', text, flags=re.S).group(0)
+    swapped = re.sub(r'lower="[^"]*"', 'lower="1"', re.sub(r'upper="[^"]*"', 'upper="-1"', joint))
+    path = _urdf_program(tmp_path, text.replace(joint, swapped))
+    result = CliRunner().invoke(app, ["check", str(path)])
+    assert result.exit_code == 2
+    assert ("robot: joint elbow_joint has its lower limit 1 above its upper limit -1 in the model: no value "
+            "satisfies them (fix the URDF's <limit>)") in " ".join(result.output.split())
+    assert "waypoints[" not in result.output  # not blamed on the taught joints

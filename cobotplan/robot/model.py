@@ -13,6 +13,8 @@ target it needs.
 
 from __future__ import annotations
 
+import os
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -151,9 +153,18 @@ class Robot:
 
     def __post_init__(self):
         if self.model.nq != 6 or self.model.nv != 6:
+            joints = [f"{self.model.names[i]} ({_joint_kind(self.model.joints[i])})"
+                      for i in range(1, self.model.njoints)]
             raise RobotModelError(
-                "robot", f"the arm must have 6 one-degree-of-freedom joints, this model has nq={self.model.nq}"
+                "robot", f"the arm must have 6 joints of one coordinate each (revolute or prismatic, with limits); "
+                f"this model has {len(joints)} joint(s) and {self.model.nq} coordinates: {', '.join(joints) or 'none'}"
             )
+        lower, upper = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        for i in range(6):
+            if lower[i] > upper[i]:
+                raise RobotModelError(
+                    "robot", f"joint {self.model.names[i + 1]} has its lower limit {lower[i]:g} above its upper "
+                    f"limit {upper[i]:g} in the model: no value satisfies them (fix the URDF's <limit>)")
         if not self.model.existFrame(self.flange):
             names = [f.name for f in self.model.frames]
             raise RobotModelError(
@@ -396,8 +407,52 @@ def load_robot(model: str | None, urdf: str | None, flange: str, mount: pin.SE3,
         label = str(urdf)
         if not path.is_file():
             raise RobotModelError("robot.urdf", f"no URDF file at '{path}'")
-    try:
-        arm = pin.buildModelFromUrdf(str(path))
-    except Exception as exc:  # pinocchio raises plain RuntimeError/ValueError on bad XML
-        raise RobotModelError("robot.urdf", f"cannot read URDF '{path}': {exc}") from None
+    with _captured_stderr() as parser_said:
+        try:
+            arm = pin.buildModelFromUrdf(str(path))
+        except Exception as exc:  # pinocchio raises plain RuntimeError/ValueError on bad XML
+            error: Exception | None = exc
+        else:
+            error = None
+    if error is not None:
+        said = " ".join(parser_said().split())
+        raise RobotModelError("robot.urdf", f"cannot read URDF '{path}': {error}"
+                              + (f" (the URDF parser says: {said[:400]})" if said else "")) from None
     return Robot(label, arm, flange, mount, tcp, axes)
+
+
+def _joint_kind(joint) -> str:
+    """A joint model as a message names it: ``revolute``, ``continuous: 2 coordinates`` ..."""
+    kind = joint.shortname()
+    if kind.startswith("JointModelRUB"):
+        return f"continuous: {joint.nq} coordinates"
+    if kind.startswith("JointModelR"):
+        return "revolute"
+    if kind.startswith("JointModelP"):
+        return "prismatic"
+    return f"{kind.removeprefix('JointModel')}: {joint.nq} coordinates"
+
+
+@contextmanager
+def _captured_stderr():
+    """What native code writes on file descriptor 2 meanwhile (the URDF parser prints its errors
+    there): kept from the terminal and given to the caller as text (a function that returns it)."""
+    import sys
+    import tempfile
+
+    text = ""
+    try:
+        saved = os.dup(2)
+    except OSError:  # no descriptor 2 to redirect: leave it
+        yield lambda: text
+        return
+    with tempfile.TemporaryFile() as sink:
+        sys.stderr.flush()
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield lambda: text
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            text = sink.read().decode("utf-8", "replace")
