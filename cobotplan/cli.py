@@ -261,7 +261,9 @@ def plan(
     method: MethodOpt = None,
     initial_guess: Annotated[Guess, typer.Option("--initial-guess", help="Variational start.")] = Guess.ADMISSIBLE,
     rate: Rate = None,
-    velocities: Annotated[bool, typer.Option("--velocities", help="Add <joint>_vel columns.")] = False,
+    velocities: Annotated[bool, typer.Option(
+        "--velocities", help="Add a velocity column per axis, the cart's and the joints': its column's name plus "
+                             "_vel, in its unit per second (cart_vel, shoulder_pan_joint_vel, ...).")] = False,
     units: Annotated[Units, typer.Option("--units", help="si (s, m, rad) or deg (s, mm, deg).")] = Units.SI,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the method's figures (PNG) here.")] = None,
     quiet: Quiet = False,
@@ -858,7 +860,8 @@ def ik(
         "--pendant", help="Or the TCP pose as the pendant shows it: x,y,z in mm in the controller's base "
                           "frame, rx,ry,rz the rotation vector in rad.")] = None,
     cart: Annotated[str | None, typer.Option(
-        "--cart", help="The cart position in the program's length unit (x, or x,y with two cart axes).")] = None,
+        "--cart", help="Required: the cart position in the program's length unit (x, or x,y with two cart "
+                       "axes).")] = None,
     near: Annotated[str | None, typer.Option(
         "--near", help="Joints to choose by: q1..q6 in the program's angle unit, a waypoint's joints, or a "
                        "waypoint's name; required for an arm without the UR structure.")] = None,
