@@ -768,12 +768,22 @@ def test_wrist_and_elbow_bands_need_the_ur_structure(tmp_path, channel):
         "to this arm)"])
 
 
-def test_bands_are_accepted_on_ur_arms_and_free_without_them(tmp_path):
+def test_bands_are_accepted_on_ur_arms_and_refused_on_others_even_at_zero(tmp_path):
+    """The contract: the bands apply to arms with the UR structure, and set on another arm they are an
+    input error; a band left out is 0 (not constrained) on any arm."""
     _twisted_ur10(tmp_path)
     ur_program = write(tmp_path, edit("radius: 0.2", "radius: 0.2\n  wrist: 0.1\n  elbow: 0.2"))
     assert read(ur_program).singularity.wrist == 0.1
     twisted = edits(BASE, ("model: ur10", "urdf: cells/twisted.urdf"), ("radius: 0.2", "radius: 0.2\n  wrist: 0"))
-    assert read(write(tmp_path, twisted, "twisted.yaml")).singularity.wrist == 0.0
+    path = write(tmp_path, twisted, "twisted.yaml")
+    with pytest.raises(InputError) as info:
+        read(path)
+    assert [str(p) for p in info.value.problems] == [
+        f"{path}:{at(twisted, 'wrist: |0')}: singularity.wrist: the wrist band needs an arm with the UR kinematic "
+        "structure, and 'cells/twisted.urdf' has not (remove singularity.wrist: only the shoulder's radius applies "
+        "to this arm)"]
+    plain = edits(BASE, ("model: ur10", "urdf: cells/twisted.urdf"))
+    assert read(write(tmp_path, plain, "plain.yaml")).singularity.wrist == 0.0
 
 
 @pytest.mark.parametrize("channel", CHANNELS)

@@ -140,7 +140,7 @@ def check_against_robot(program: Program, robot, limits: bool = True) -> None:
             problems.append(program.problem(
                 loc, f"via {_shown(program, v)} is collinear with the {point} positions {_shown(program, a)} and "
                 f"{_shown(program, b)} (no unique circle; {units.show(dist, 'length')} from the line)", hint))
-    bands = [key for key in ("wrist", "elbow") if getattr(program.singularity, key) > 0]
+    bands = [key for key in ("wrist", "elbow") if key in program.singularity.model_fields_set]  # set, even to 0
     if bands and robot.analytic is None:
         for key in bands:
             problems.append(program.problem(
