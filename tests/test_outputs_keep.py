@@ -100,7 +100,7 @@ def test_a_row_that_keeps_less_is_its_own_floor(paper_plan, paper_125):
     stricter = Bounds(keep.clearance + 0.05, keep.travel, keep.velocity_limits, keep.acceleration_limits)
     reference = Reference(robot, traj.joints, 1, cart=False, keep=stricter)
     own = axis_clearance(robot, traj.joints[:, 1:])
-    np.testing.assert_allclose(reference.clearance_floor, np.minimum(stricter.clearance, own), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(reference.clearance_own, own, rtol=0, atol=1e-9)
     rows = np.arange(len(traj.times))
     exact = reference.measure(rows, traj.joints[:, 1:])
     assert exact.unkept_row == -1 and exact.flange == 0.0
@@ -121,3 +121,24 @@ def test_export_says_how_near_the_axis_the_flange_comes(tmp_path):
     least = float(line.split("flange at least ")[1].split(" m")[0])
     assert 0.2 <= least < 0.2 + 2e-5
     assert "flange at least" in script.read_text()
+
+
+def _feasible_programs() -> list[Path]:
+    return sorted(p for p in PROGRAMS.glob("*.yaml") if not p.name.startswith("infeasible"))
+
+
+@pytest.mark.parametrize("program", _feasible_programs(), ids=lambda p: p.stem)
+def test_every_shipped_program_exports_keeping_its_clearance_and_bands(program):
+    """Both controllers' outputs of every program that plans: within the bound, and as clear of the
+    singularities as the rows, even where a row keeps only a hair more than a band (ur5_elbow_stretch:
+    2e-6 over its elbow band, less than the margin the search keeps for 32-bit arithmetic)."""
+    plan = plan_program(load_program(program))
+    assert plan.ok, plan.findings
+    keep = Bounds.of(plan.program)
+    r = at_rate(plan, 125.0)
+    arm = r.trajectory.joints[:, plan.robot.axes:]
+    script = urscript_export(r.trajectory, r.velocities, plan.robot, 1 / 125, "p", keep=keep)
+    goal = ros2_trajectory(r.trajectory, r.velocities, plan.robot, keep=keep)
+    for deviation in (script.decimation.deviation, script.controller_deviation, goal.decimation.deviation):
+        assert deviation.unkept_row == -1
+        assert deviation.clearance >= min(keep.clearance, float(axis_clearance(plan.robot, arm).min())) - 1e-9

@@ -173,10 +173,10 @@ class Reference:
         self.arm = self.joints[:, self.n_cart:]
         self.flange = self.flange_of(self.arm)
         self.keep = keep
-        if keep is not None:  # per row, the least each kept quantity may be
-            self.clearance_floor = np.minimum(keep.clearance, self.clearance_of(self.flange))
-            self.band_floors = tuple((joint, np.minimum(math.sin(band), np.abs(np.sin(self.arm[:, joint]))))
-                                     for band, joint in ((keep.wrist, 4), (keep.elbow, 2)) if band > 0)
+        if keep is not None:  # per kept quantity: what the program asks, and what each row keeps
+            self.clearance_own = self.clearance_of(self.flange)
+            self.bands = tuple((joint, math.sin(band), np.abs(np.sin(self.arm[:, joint])))
+                               for band, joint in ((keep.wrist, 4), (keep.elbow, 2)) if band > 0)
 
     def __len__(self) -> int:
         return len(self.joints)
@@ -217,15 +217,24 @@ class Reference:
             clear = self.clearance_of(flange)
             k = int(np.argmin(clear))
             clearance = float(clear[k])
-            short = clear < self.clearance_floor[rows] + extra
-            for joint, floor in self.band_floors:
-                short |= np.abs(np.sin(arm[:, joint])) < floor[rows] + extra
+            short = clear < _floor(self.keep.clearance, self.clearance_own[rows], extra)
+            for joint, sine, own in self.bands:
+                short |= np.abs(np.sin(arm[:, joint])) < _floor(sine, own[rows], extra)
             if short.any():
                 if bound is not None:
                     return None
                 unkept = int(rows[int(np.argmax(short))])
         return Deviation(float(flange_err[f]), int(rows[f]), float(joint_err[j]), int(rows[j]),
                          cart_err, int(rows[c]), clearance, int(rows[k]), unkept)
+
+
+def _floor(required: float, own: np.ndarray, extra: float) -> np.ndarray:
+    """The least value an interpolated row may take: what the program requires (``required``)
+    plus the search's margin ``extra``, where the dense row keeps that much more (a row that
+    keeps less gets its own value less the margin, but no less than ``required``); a row that
+    keeps less than ``required`` (a refused plan's) is its own floor, less the margin. With
+    ``extra`` 0: min(required, own)."""
+    return np.where(own >= required, np.minimum(required + extra, np.maximum(required, own - extra)), own - extra)
 
 
 def deviation(reference: Reference, interpolant: Interpolant, knot_rows: Sequence[int] | np.ndarray) -> Deviation:
