@@ -151,7 +151,8 @@ def test_standard_output_is_refused_where_only_plan_writes_it(tmp_path, paper, m
         result = invoke(args)
         assert result.exit_code == 2, (args, result.output)
         assert result.output == ("error: -: cannot write the output: only plan -o writes to standard output ('-'); "
-                                 "give a file (./- for one named '-') (choose another output path)\n"), args
+                                 "give a file (its absolute path for one named '-') (choose another output "
+                                 "path)\n"), args
     assert _everything(tmp_path) == ["paper.yaml"]
 
 
@@ -242,5 +243,47 @@ def test_temporary_names_keep_a_prefix_of_the_target_name(tmp_path):
         staging.text(target, "x\n")
         (tmp,) = [p for p in tmp_path.iterdir()]
         assert tmp.name.startswith("." + "n" * files.TEMPORARY_NAME + ".") and tmp.name.endswith(".tmp")
+        staging.commit()
+    assert target.read_text() == "x\n"
+
+
+def test_a_commit_that_fails_half_way_puts_back_what_it_had_replaced(tmp_path, monkeypatch):
+    a, b, bag = tmp_path / "a.txt", tmp_path / "b.txt", tmp_path / "bag"
+    a.write_text("old a\n")
+    real = os.replace
+
+    def refuse_b(src, dst):
+        if Path(dst) == b:
+            raise OSError(errno.EIO, "Input/output error")
+        return real(src, dst)
+
+    monkeypatch.setattr(files.os, "replace", refuse_b)
+    with Staging() as staging:
+        staging.text(a, "new a\n")
+        staging.tree(bag, lambda folder: (folder.mkdir(), (folder / "m.db3").write_bytes(b"db")))
+        staging.text(b, "new b\n")
+        with pytest.raises(OSError, match="Input/output error"):
+            staging.commit()
+        assert staging.writing == b
+    assert _everything(tmp_path) == ["a.txt"] and a.read_text() == "old a\n"
+
+
+def test_a_dangling_symlink_where_a_bag_goes_is_refused_before_planning(tmp_path, paper):
+    bag = tmp_path / "bag"
+    bag.symlink_to(tmp_path / "nowhere")
+    result = invoke(["export", str(paper), "--ros2", str(tmp_path / "g.yaml"), "--rosbag", str(bag)])
+    assert result.exit_code == 2, result.output
+    assert result.output == (f"error: {bag}: cannot write the output: '{bag}' exists (give a new folder) (choose "
+                             "another output path)\n")
+    assert _everything(tmp_path) == ["bag", "paper.yaml"]
+
+
+def test_temporary_names_are_cut_by_bytes_for_names_of_wide_characters(tmp_path):
+    limit = os.pathconf(tmp_path, "PC_NAME_MAX")
+    target = tmp_path / ("\U0001F916" * (limit // 4 - 1))  # 4 bytes a character: just under the limit
+    assert len(os.fsencode(target.name)) <= limit
+    check_targets([Target("-o", target)])
+    with Staging() as staging:
+        staging.text(target, "x\n")
         staging.commit()
     assert target.read_text() == "x\n"

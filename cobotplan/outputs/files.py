@@ -27,8 +27,8 @@ from ..errors import InputError, InputProblem
 
 #: Characters written at a time by :meth:`Staging.text` (progress is reported per chunk).
 WRITE_CHUNK = 1 << 22
-#: Characters of the target's name kept in its temporary file's name (which must fit the
-#: file system's limit on names too).
+#: Bytes of the target's name kept in its temporary file's name (which must fit the file
+#: system's limit on names too).
 TEMPORARY_NAME = 64
 #: What a command is told to do about an output it cannot write.
 CHOOSE_ANOTHER = "choose another output path"
@@ -105,7 +105,7 @@ def _unwritable(folder: Path) -> str | None:
 def _why(target: Target) -> str | None:
     path = target.path
     if str(path) == "-":
-        return "only plan -o writes to standard output ('-'); give a file (./- for one named '-')"
+        return "only plan -o writes to standard output ('-'); give a file (its absolute path for one named '-')"
     if target.kind == "folder":
         if _exists(path) and not _is_dir(path):
             return f"'{path}' exists and is not a folder (give a folder for the figures)"
@@ -122,7 +122,7 @@ def _why(target: Target) -> str | None:
         return f"'{existing}' is not a folder" if not _is_dir(existing) else f"folder '{folder}' does not exist"
     if (limit := _name_too_long(folder, path.name)) is not None:
         return f"its name is longer than the {limit} bytes a name may have here"
-    if target.kind == "new folder" and _exists(path):
+    if target.kind == "new folder" and os.path.lexists(path):
         return f"'{path}' exists (give a new folder)"
     if target.kind == "file" and _is_dir(path):
         return "it is a directory"
@@ -178,6 +178,11 @@ def _umask() -> int:
     return mask
 
 
+def _short(name: str) -> str:
+    """The first :data:`TEMPORARY_NAME` bytes of a name (whole characters), for a temporary's name."""
+    return os.fsencode(name)[:TEMPORARY_NAME].decode("utf-8", "ignore") or "output"
+
+
 def _remove(path: Path) -> None:
     try:
         if path.is_dir() and not path.is_symlink():
@@ -224,7 +229,7 @@ class Staging:
 
     def _temporary(self, path: Path, suffix: str = ".tmp") -> tuple[int, str]:
         self.writing = path
-        return tempfile.mkstemp(prefix=f".{path.name[:TEMPORARY_NAME]}.", suffix=suffix, dir=_folder(path))
+        return tempfile.mkstemp(prefix=f".{_short(path.name)}.", suffix=suffix, dir=_folder(path))
 
     def binary(self, path: Path, write: Callable[[BinaryIO], None]) -> None:
         """Stage the file ``path`` whose bytes ``write(handle)`` writes."""
@@ -274,16 +279,46 @@ class Staging:
         self.writing = path
         if path.exists():
             raise FileExistsError(f"'{path}' exists")
-        holder = Path(tempfile.mkdtemp(prefix=f".{path.name[:TEMPORARY_NAME]}.", suffix=".tmp",
+        holder = Path(tempfile.mkdtemp(prefix=f".{_short(path.name)}.", suffix=".tmp",
                                        dir=_folder(path)))
         self._staged.append((holder / path.name, path, holder))
         fill(holder / path.name)
 
     def commit(self) -> list[Path]:
-        """Rename every staged output over its target, in the order staged; the targets."""
-        for tmp, path, holder in self._staged:
-            self.writing = path
-            os.replace(tmp, path)
+        """Rename every staged output over its target, in the order staged; the targets.
+
+        All or nothing here too: each target that exists is first moved aside (renamed beside
+        itself); if a rename fails, the targets already renamed are put back as they were, and
+        the error is raised with nothing staged left behind.
+        """
+        done: list[list] = []  # per target renamed or being renamed: [target, where its old self went, placed]
+        try:
+            for tmp, path, _ in self._staged:
+                self.writing = path
+                aside = None
+                if os.path.lexists(path):
+                    aside = Path(tempfile.mkdtemp(prefix=f".{_short(path.name)}.", suffix=".old", dir=_folder(path)))
+                entry = [path, aside, False]
+                done.append(entry)
+                if aside is not None:
+                    os.replace(path, aside / "old")
+                os.replace(tmp, path)
+                entry[2] = True
+        except BaseException:
+            for path, aside, placed in reversed(done):
+                try:
+                    if placed:
+                        _remove(path)
+                    if aside is not None and os.path.lexists(aside / "old"):
+                        os.replace(aside / "old", path)
+                finally:
+                    if aside is not None:
+                        shutil.rmtree(aside, ignore_errors=True)
+            raise
+        for _, aside, _ in done:
+            if aside is not None:
+                shutil.rmtree(aside, ignore_errors=True)
+        for _, _, holder in self._staged:
             if holder is not None:
                 shutil.rmtree(holder, ignore_errors=True)
         self._committed, self.writing = True, None
