@@ -168,3 +168,24 @@ def test_a_cart_that_rests_where_it_can_is_not_warned_about_and_a_lower_limit_is
     assert plan.segments[0].cart.at(np.array([6.0]))[1][0] == 0.0 == plan.segments[1].cart.at(np.array([6.0]))[1][0]
     refused = plan_program(_ur5_arc_with(0.004, tmp_path))
     assert not refused.ok and {f.reason for f in refused.findings} == {Reason.CART_LIMITS}
+
+
+def test_a_release_in_vain_leaves_the_findings_and_the_laws_as_they_were(tmp_path):
+    """ur10_cable_turn under 0.005 m/s^2: segment 2 has no law, resting at C2 or passing it; the release is
+    tried and taken back, so segment 1 keeps its law (the one it has alone) and only segment 2 is refused."""
+    from pathlib import Path
+
+    from cobotplan.cart import solve
+    from cobotplan.findings import Finding, Reason
+    from cobotplan.plan import plan_program
+    from cobotplan.program import load_program
+
+    text = (Path(__file__).resolve().parent.parent / "programs" / "ur10_cable_turn.yaml").read_text()
+    assert "  limits: [0.0, 1.2]\n" in text
+    path = tmp_path / "cable.yaml"
+    path.write_text(text.replace("  limits: [0.0, 1.2]\n", "  limits: [0.0, 1.2]\n  max_acceleration: 0.005\n"))
+    plan = plan_program(load_program(path))
+    assert [(s.motion.index, s.reason) for s in plan.segments] == [(1, None), (2, Reason.CART_LIMITS)]
+    alone = solve(plan.problem.replace(motions=plan.problem.motions[:1]), "corridor").segments[0]
+    assert not isinstance(alone, Finding)
+    np.testing.assert_array_equal(plan.segments[0].cart.positions, alone.positions)

@@ -204,6 +204,38 @@ def rests(problem: CartProblem) -> list[bool]:
     return rest
 
 
+class RestTrials:
+    """Per waypoint whether the law rests there (:func:`rests`), and the trials of passing a waypoint
+    where the flange rests moving when no law that rests there exists.
+
+    A run of segments with no law within the limits has its resting interior ends released (the cart
+    may pass them moving), and the runs they joined are planned as one. If that run has no law
+    either, the waypoints it released rest again for good, so the findings are those of the runs
+    as they were, and segments that planned keep their law. Each waypoint is released at most once.
+    """
+
+    def __init__(self, rest: list[bool]):
+        self.rest = rest
+        self.released: set[int] = set()  # passed moving, on trial
+        self.kept: set[int] = set()  # released in vain: rest again, for good
+
+    def failed(self, run: list[int], count: int) -> bool:
+        """Segments ``run`` (indices, consecutive) of a ``count``-segment program have no law: release
+        or restore rests as the class docstring says; whether any changed (plan again)."""
+        inside = [w for w in self.released if run[0] < w <= run[-1]]  # waypoints between the run's segments
+        if inside:
+            for w in inside:
+                self.rest[w] = True
+                self.released.discard(w)
+                self.kept.add(w)
+            return True
+        ends = [w for w in (run[0], run[-1] + 1) if 0 < w < count and self.rest[w] and w not in self.kept]
+        for w in ends:
+            self.rest[w] = False
+            self.released.add(w)
+        return bool(ends)
+
+
 def _knots(motion: SegmentMotion, spacing: float) -> np.ndarray:
     pieces = max(MIN_PIECES, math.ceil(motion.duration / spacing - 1e-9))
     knots = motion.t0 + motion.duration * (np.arange(pieces + 1) / pieces)
@@ -265,9 +297,14 @@ def solve(problem: CartProblem) -> CartLaw:
     count = len(problem.motions)
     extra = [0.0] * count
     full = [False] * count
-    rest = rests(problem)
+    trials = RestTrials(rests(problem))
+    rest = trials.rest
     iterations = 0
-    for _ in range(BETWEEN_ROUNDS + 2 * count + 1):
+    budget = BETWEEN_ROUNDS + count + 1  # rounds; each change of the rests adds one
+    laws: dict[tuple, HermiteSpline | None] = {}
+    rounds = 0
+    while rounds < budget:
+        rounds += 1
         corridors: dict[int, Corridor] = {}
         out: list[SegmentLaw | Finding | None] = [None] * count
         again = False
@@ -289,23 +326,28 @@ def solve(problem: CartProblem) -> CartLaw:
                 current = []
         dipped = False
         for run in runs:
-            spline, result = None, None
-            spacing = KNOT_SPACING
-            for _refine in range(REFINEMENTS + 1):
-                spline, result = _run_law(problem, run, corridors, rest, spacing)
-                iterations += result.iterations
-                if spline is not None:
-                    break
-                spacing /= 2
+            # a run planned before with the same corridors and rests has the same law (rests put back)
+            key = (tuple(run), tuple(rest[run[0]:run[-1] + 2]), tuple(extra[j] for j in run),
+                   tuple(full[j] for j in run))
+            if key not in laws:
+                spline, result = None, None
+                spacing = KNOT_SPACING
+                for _refine in range(REFINEMENTS + 1):
+                    spline, result = _run_law(problem, run, corridors, rest, spacing)
+                    iterations += result.iterations
+                    if spline is not None:
+                        break
+                    spacing /= 2
+                laws[key] = spline
+            spline = laws[key]
             if spline is None:
                 lazy = [j for j in run if not full[j]]
                 for j in lazy:
                     full[j] = True
-                # no law rests at the run's ends: let the cart pass its interior resting ends moving
-                ends = [w for w in (run[0], run[-1] + 1) if 0 < w < count and rest[w]]
-                for w in ends:
-                    rest[w] = False
-                again = again or bool(lazy) or bool(ends)
+                # with every arm condition already kept: try passing the run's resting ends moving
+                changed = not lazy and trials.failed(run, count)
+                budget += int(changed)
+                again = again or bool(lazy) or changed
                 for j in run:
                     out[j] = _limits_finding(problem, j)
                 continue

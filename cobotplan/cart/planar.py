@@ -1172,7 +1172,10 @@ def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Fi
     velocity, acceleration = _limits(problem)
     iterations, programs, converged_all = 0, 0, True
     out: list[SegmentLaw | Finding | None] = [None] * count
-    for _round in range(one_axis.BETWEEN_ROUNDS + count):
+    trials = one_axis.RestTrials(rest)
+    budget, rounds = one_axis.BETWEEN_ROUNDS, 0  # rounds; each change of the rests adds one
+    while rounds < budget:
+        rounds += 1
         geometry: dict[int, Geometry] = {}
         out = [None] * count
         for j in range(count):
@@ -1204,11 +1207,10 @@ def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Fi
                 finding = _limits_finding(problem, run, data, velocity, acceleration)
                 for j in run:
                     out[j] = dataclasses.replace(finding, segment=problem.motions[j].index)
-                # no law rests at the run's ends: let the carriage pass its interior resting ends moving
-                ends = [w for w in (run[0], run[-1] + 1) if 0 < w < count and rest[w]]
-                for w in ends:
-                    rest[w] = False
-                dipped = dipped or bool(ends)
+                # try passing the run's resting ends moving (the one-axis corridor's trials)
+                changed = trials.failed(run, count)
+                budget += int(changed)
+                dipped = dipped or changed
                 continue
             converged_all &= solved.converged
             spline = solved.spline
