@@ -294,7 +294,7 @@ def _planar_hints(plan: Plan, j: int, r_max: float) -> list[str]:
         return []
     (x_lo, x_hi), (y_lo, y_hi) = problem.travel
     units = plan.program.units
-    travel = (f"the travel {units.show_list((x_lo, x_hi), 'length').split(' ')[0]} x "
+    travel = (f"the travel {units.show_list((x_lo, x_hi), 'length').rsplit(' ', 1)[0]} x "
               f"{units.show_list((y_lo, y_hi), 'length')}")
     shrink = _shrink(plan, j, r_max) if reason in (Reason.START_INSIDE, Reason.END_INSIDE, Reason.CROSSING) else ""
     out = []

@@ -392,14 +392,15 @@ def plan_prepared(program: Program, robot: Robot, motions: list[SegmentMotion], 
             if rate.findings:
                 trajectory = None
     return Plan(program, robot, method, tuple(segments), trajectory, time.perf_counter() - started, rate, problem,
-                tuple(speed_jumps(robot, segments) + (passing_rests(segments) if method == DEFAULT_METHOD else [])))
+                tuple(speed_jumps(robot, segments)
+                      + (passing_rests(program, segments) if method == DEFAULT_METHOD else [])))
 
 
 #: Cart speed [m/s] at a waypoint above which the cart passes it moving.
 CART_REST_TOLERANCE = 1e-9
 
 
-def passing_rests(segments: list[SegmentPlan]) -> list[tuple[int, str]]:
+def passing_rests(program: Program, segments: list[SegmentPlan]) -> list[tuple[int, str]]:
     """Warnings where the flange rests at an interior waypoint but the cart passes it moving (the
     corridor rests there unless no law within the cart's limits does: :mod:`.cart.corridor`)."""
     from .cart.corridor import REST_TIMINGS
@@ -412,7 +413,8 @@ def passing_rests(segments: list[SegmentPlan]) -> list[tuple[int, str]]:
         speed = float(np.linalg.norm(np.atleast_1d(before.cart.at(np.array([before.motion.t1]))[1][0])))
         if speed > CART_REST_TOLERANCE:
             out.append((after.motion.index, f"at waypoint {after.motion.start_name} (t = {after.motion.t0:g} s) the "
-                        f"flange rests but the cart passes at {speed:.3g} m/s: no cart law within the cart's limits "
+                        f"flange rests but the cart passes at {program.units.show(float(f'{speed:.3g}'), 'velocity')}: "
+                        "no cart law within the cart's limits "
                         "stops there, so the arm moves to hold the flange still"))
     return out
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -502,7 +503,7 @@ def test_a_carriage_that_cannot_stop_where_the_flange_rests_passes_there_moving(
     from cobotplan.plan import prepare, problem_for
     from cobotplan.program import load_program
 
-    prog = load_program("programs/ur5_arc.yaml")
+    prog = load_program(Path(__file__).resolve().parent.parent / "programs" / "ur5_arc.yaml")
     robot, motions = prepare(prog)
     one = problem_for(prog, robot, motions).replace(acceleration_limits=(acceleration,))
     robot2 = Robot(robot.name, robot.model, robot.flange, robot.mount, robot.tcp, axes=2)

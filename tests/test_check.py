@@ -351,3 +351,10 @@ def test_hints_quote_the_program_s_own_units_and_the_values_they_quote_pass(tmp_
     passing = _mm_deg_variant(tmp_path, "  radius: 200\n", f"  radius: 200\n  wrist: {largest.split()[0]}\n")
     _, doc = run_json(passing)
     assert all(s["feasible"] for s in doc["programs"][0]["segments"]), doc
+
+
+def test_a_two_axis_hint_writes_the_travel_box_whole():
+    path = Path(__file__).resolve().parent / "data" / "two_axes" / "overtake_crossing.yaml"
+    _, doc = run_json(path)
+    hints = [h for s in doc["programs"][0]["segments"] for h in s["hints"] if "widen cart.limits" in h]
+    assert hints and all("(now the travel [0, 2] x [-0.01, 0.01] m)" in h for h in hints), hints

@@ -287,3 +287,11 @@ def test_temporary_names_are_cut_by_bytes_for_names_of_wide_characters(tmp_path)
         staging.text(target, "x\n")
         staging.commit()
     assert target.read_text() == "x\n"
+
+
+@pytest.mark.parametrize("name", [".", "/"])
+def test_a_script_path_that_names_a_folder_is_a_usage_error(tmp_path, paper, name):
+    result = invoke(["export", str(paper), "--urscript", name])
+    assert result.exit_code == 2 and isinstance(result.exception, SystemExit), result.output
+    assert result.output == (f"error: --urscript: '{name}' names a folder, not a file (give a file for the script, "
+                             "e.g. --urscript paper.script)\n")

@@ -424,12 +424,10 @@ def load_robot(model: str | None, urdf: str | None, flange: str, mount: pin.SE3,
 def _joint_kind(joint) -> str:
     """A joint model as a message names it: ``revolute``, ``continuous: 2 coordinates`` ..."""
     kind = joint.shortname()
-    if kind.startswith("JointModelRUB"):
+    if joint.nq == 1:
+        return "prismatic" if kind.startswith("JointModelP") else "revolute"
+    if kind.startswith("JointModelRUB") or "Unbounded" in kind:
         return f"continuous: {joint.nq} coordinates"
-    if kind.startswith("JointModelR"):
-        return "revolute"
-    if kind.startswith("JointModelP"):
-        return "prismatic"
     return f"{kind.removeprefix('JointModel')}: {joint.nq} coordinates"
 
 
