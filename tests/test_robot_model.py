@@ -193,7 +193,8 @@ def test_a_broken_urdf_is_one_message_with_the_parser_s_words_and_nothing_else_o
     lines = done.stderr.splitlines()
     assert len(lines) == 1, done.stderr  # the parser's own output does not leak past the message
     assert lines[0].startswith(f"error: {path}:") and "robot.urdf: cannot read URDF '" in lines[0]
-    assert "(the URDF parser says: " in lines[0] and "Line number=" in lines[0]
+    said = lines[0].split("(the URDF parser says: ")[1]
+    assert said.startswith("Error") and " line " in said  # urdfdom's own words, whose form varies by version
 
 
 def test_a_continuous_joint_is_named_with_its_coordinates(tmp_path):
