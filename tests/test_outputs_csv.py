@@ -21,7 +21,7 @@ from two_axes import planned
 from cobotplan.outputs import csv as export
 from cobotplan.outputs import files
 from cobotplan.outputs.csv import NUMBER_RELATIVE_ERROR, csv_text
-from cobotplan.outputs.files import write_atomic
+from cobotplan.outputs.files import Staging
 from cobotplan.plan import Trajectory
 
 UR_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
@@ -171,6 +171,13 @@ def test_csv_numbers_of_a_plan_are_pythons_own_text(plans):
     traj = plans(PROGRAMS / "paper_ur10_line.yaml").trajectory
     table = np.column_stack([traj.times, traj.joints])
     assert export.format_rows(table) == _python_text(table)
+
+
+def write_atomic(path, text) -> None:
+    """One file staged and committed: what every command's writing does for each output."""
+    with Staging() as staging:
+        staging.text(path, text)
+        staging.commit()
 
 
 def test_write_atomic_writes_exactly_the_text(tmp_path):

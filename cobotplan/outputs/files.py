@@ -9,7 +9,7 @@ A :class:`Staging` writes each output to a temporary file (or folder) beside its
 flushed to disk, and :meth:`Staging.commit` renames them all over their targets once every
 one is written. A failure before the commit (of the writing, or of making the contents)
 removes every temporary file and every (empty) folder the staging made, and leaves the
-targets as they were. :func:`write_atomic` is a staging of one file.
+targets as they were.
 """
 
 from __future__ import annotations
@@ -334,14 +334,3 @@ class Staging:
             except OSError:
                 pass
         self._staged, self._made = [], []
-
-
-def write_atomic(path: Path, text: str | Iterable[str], progress=None, total: int | None = None) -> None:
-    """Write ``text`` to ``path`` all or nothing (:meth:`Staging.text`, then the rename).
-
-    Raises:
-        OSError: the folder is missing or not writable (the caller reports it).
-    """
-    with Staging() as staging:
-        staging.text(path, text, progress, total)
-        staging.commit()
