@@ -496,10 +496,7 @@ def export(
     out = _out(ctx, quiet, verbose)
     rail_names = None if rail_joint is None else tuple(name.strip() for name in rail_joint.split(","))
     cart_path = None
-    if urscript is not None and not urscript.name:
-        raise _usage_error(out, UsageError("--urscript", f"'{urscript}' names a folder, not a file",
-                                           "give a file for the script, e.g. --urscript paper.script"))
-    if urscript is not None:
+    if urscript is not None and urscript.name:  # a folder ('.', '/') is refused with the other outputs
         cart_path = cart_csv or urscript.with_name(urscript.stem + ".cart.csv")
     delay = lookahead if cart_delay is None else cart_delay
     output = None if start_output.strip().lower() == "none" else start_output.strip()

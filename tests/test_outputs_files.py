@@ -290,8 +290,7 @@ def test_temporary_names_are_cut_by_bytes_for_names_of_wide_characters(tmp_path)
 
 
 @pytest.mark.parametrize("name", [".", "/"])
-def test_a_script_path_that_names_a_folder_is_a_usage_error(tmp_path, paper, name):
+def test_a_script_path_that_names_a_folder_is_refused_as_any_output(tmp_path, paper, name):
     result = invoke(["export", str(paper), "--urscript", name])
     assert result.exit_code == 2 and isinstance(result.exception, SystemExit), result.output
-    assert result.output == (f"error: --urscript: '{name}' names a folder, not a file (give a file for the script, "
-                             "e.g. --urscript paper.script)\n")
+    assert result.output == f"error: {name}: cannot write the output: it is a directory (choose another output path)\n"
