@@ -23,7 +23,7 @@ from .ik import base_targets, solve
 from .motion import SegmentMotion
 from .plan import Plan, plan_prepared, prepare
 from .program import load_program
-from .program.units import Quantity
+from .program.units import FEWER_DECIMALS, SI, Quantity, Units, shown_in
 from .robot import Robot
 from .threshold import boundary, quote
 from .verify import branch_geometry, cart_columns
@@ -64,6 +64,7 @@ class ProgramCheck:
     errors: tuple[str, ...] = ()
     segments: tuple[SegmentCheck, ...] = field(default=())
     warnings: tuple[str, ...] = ()  # located input warnings of the reader
+    units: Units = SI  # the program's, which the table and messages quote values in
 
     @property
     def feasible(self) -> bool:
@@ -96,9 +97,10 @@ def check_plan(plan: Plan, path: Path | None = None) -> ProgramCheck:
         raise ValueError(f"check needs a corridor plan at the planner's grid, got {plan.method}"
                          + (" at a rate" if plan.rate is not None else ""))
     program = plan.program
-    segments = tuple(check_segment(plan, j) for j in range(len(plan.segments)))
+    with shown_in(program.units):
+        segments = tuple(check_segment(plan, j) for j in range(len(plan.segments)))
     return ProgramCheck(Path(path if path is not None else program.path), program.display_name, True, (), segments,
-                        tuple(map(str, program.warnings)))
+                        tuple(map(str, program.warnings)), program.units)
 
 
 def check_segment(plan: Plan, j: int) -> SegmentCheck:
@@ -137,11 +139,6 @@ def reachable_end_joints(plan: Plan, j: int, turns: tuple[int, ...]) -> list[np.
         if np.all(np.isfinite(ik.joints[-1])):
             out.append(np.concatenate((np.atleast_1d(law.positions[-1]), ik.joints[-1])))
     return out
-
-
-#: Decimals fewer than SI's that a written unit needs for the same resolution (1e-4 m is 0.1 mm;
-#: 1e-4 rad is 0.006 deg).
-FEWER_DECIMALS = {"mm": 3, "deg": 1}
 
 
 def _show(plan: Plan, value: float, quantity: Quantity, up: bool, digits: int = 4, significant: bool = False) -> str:

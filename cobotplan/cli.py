@@ -604,15 +604,16 @@ def export(
             ros2_out.write_bag(trajectory, rosbag, topic, staging=staging)
 
     _write_outputs(out, stage)
+    units = result.program.units
     if script is not None:
         dev = script.decimation.deviation
         out.say(f"wrote {urscript} ({len(script.knots.rows)} knots, {script.servoj_calls} servoj steps of "
                 f"{script.servo_steps / rate:g} s, {len(script.text.encode())} bytes; within "
-                f"{dev.describe()}) and {cart_path} (t + {delay:g} s)")
+                f"{dev.describe(units)}) and {cart_path} (t + {delay:g} s)")
     if trajectory is not None:
         dev = trajectory.decimation.deviation
         if ros2 is not None:
-            out.say(f"wrote {ros2} ({trajectory.points} points; within {dev.describe()})")
+            out.say(f"wrote {ros2} ({trajectory.points} points; within {dev.describe(units)})")
         if rosbag is not None:
             out.say(f"wrote {rosbag} ({trajectory.points} points on {topic})")
         if trajectory.ends_moving:

@@ -233,31 +233,34 @@ def compare_table(comparison: Comparison):
     r_c = comparison.radius
     from rich.markup import escape
 
-    table = Table(title=escape(f"{comparison.program.display_name}: methods compared (r_C = {r_c:g} m)"),
+    units = comparison.program.units
+    table = Table(title=escape(f"{comparison.program.display_name}: methods compared (r_C = "
+                               f"{units.show(r_c, 'length')})"),
                   title_justify="left")
     names = comparison.methods[0].cart_names if comparison.methods else ("cart",)
     planar = len(names) > 1
     columns: list[tuple[str, JustifyMethod]] = [
-        ("method", "left"), ("min clearance m", "right"), ("avoids r_C", "center"),
+        ("method", "left"), (f"min clearance {units.length}", "right"), ("avoids r_C", "center"),
         ("max waypoint err m|rad", "right"), ("reaches taught", "center"),
         ("max path err mm", "right"), ("max joint speed / limit", "right")]
     if planar:  # each axis against its own limit
         columns += [(f"{name} speed / limit", "right") for name in names]
-    columns += [("cart travel m" if not planar else f"{','.join(names)} path m", "right"), ("time s", "right")]
+    columns += [(f"cart travel {units.length}" if not planar else f"{','.join(names)} path {units.length}", "right"),
+                ("time s", "right")]
     for col, just in columns:
         table.add_column(col, justify=just)
     for r in comparison.methods:
         per_axis = [_fmt(v, ".3g") for v in r.cart_speed_ratios] if planar else []
         table.add_row(
             r.method,
-            _fmt(r.min_clearance, ".4f"),
+            _fmt(units.from_si(r.min_clearance, "length"), units.spec("length", ".4f")),
             "yes" if r.avoids_singularity else "NO",
             _fmt(r.max_waypoint_error, ".3g"),
             "yes" if r.reaches_taught else "NO",
             _fmt(r.max_path_error * 1e3, ".3g"),
             _fmt(r.max_joint_speed_ratio, ".3g"),
             *per_axis,
-            _fmt(r.cart_travel, ".4f"),
+            _fmt(units.from_si(r.cart_travel, "length"), units.spec("length", ".4f")),
             _fmt(r.seconds, ".3f"),
         )
     return table

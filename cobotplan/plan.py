@@ -27,6 +27,7 @@ from .ik import BaseTargets, IKResult, base_targets, joint_rates
 from .ik import solve as solve_ik
 from .motion import DegenerateArc, SegmentMotion, reversed_half_turn, segment_motion
 from .program import METHODS, Program
+from .program.units import say, shown_in
 from .robot import Robot, check_against_robot, robot_for
 from .verify import Bounds, Measurement, findings, measure
 
@@ -350,7 +351,8 @@ def plan_segment(program: Program, robot: Robot, motion: SegmentMotion, method: 
                  guess: Guess | str = Guess.ADMISSIBLE) -> SegmentPlan:
     """One segment planned on its own (its neighbours do not constrain it)."""
     problem = problem_for(program, robot, [motion], guess)
-    return _plan_all(program, robot, problem, method, _Steps(None, 1, False))[0][0]
+    with shown_in(program.units):
+        return _plan_all(program, robot, problem, method, _Steps(None, 1, False))[0][0]
 
 
 def plan_program(program: Program, method: str | None = None, guess: Guess | str = Guess.ADMISSIBLE,
@@ -376,7 +378,14 @@ def plan_program(program: Program, method: str | None = None, guess: Guess | str
 def plan_prepared(program: Program, robot: Robot, motions: list[SegmentMotion], method: str | None = None,
                   guess: Guess | str = Guess.ADMISSIBLE, rate_hz: float | None = None, velocities: bool = False,
                   progress=None) -> Plan:
-    """:func:`plan_program` on a program already :func:`prepare`-d (its robot and motions)."""
+    """:func:`plan_program` on a program already :func:`prepare`-d (its robot and motions); its
+    findings and warnings quote values in the program's units (:func:`.program.units.say`)."""
+    with shown_in(program.units):
+        return _plan_prepared(program, robot, motions, method, guess, rate_hz, velocities, progress)
+
+
+def _plan_prepared(program: Program, robot: Robot, motions: list[SegmentMotion], method: str | None,
+                   guess: Guess | str, rate_hz: float | None, velocities: bool, progress) -> Plan:
     method = method or program.planner.method or DEFAULT_METHOD
     started = time.perf_counter()
     steps = _Steps(progress, len(motions), rate_hz is not None)
@@ -413,7 +422,7 @@ def passing_rests(program: Program, segments: list[SegmentPlan]) -> list[tuple[i
         speed = float(np.linalg.norm(np.atleast_1d(before.cart.at(np.array([before.motion.t1]))[1][0])))
         if speed > CART_REST_TOLERANCE:
             out.append((after.motion.index, f"at waypoint {after.motion.start_name} (t = {after.motion.t0:g} s) the "
-                        f"flange rests but the cart passes at {program.units.show(float(f'{speed:.3g}'), 'velocity')}: "
+                        f"flange rests but the cart passes at {say(speed, 'velocity', '.3g')}: "
                         "no cart law within the cart's limits "
                         "stops there, so the arm moves to hold the flange still"))
     return out
@@ -470,8 +479,8 @@ def speed_jumps(robot: Robot, segments: list[SegmentPlan]) -> list[tuple[int, st
             name = after.motion.start_name if after is not None else ref.motion.end_name  # ref: before
             when = ref.motion.t0 if after is not None else ref.motion.t1
             out.append((ref.motion.index, f"at waypoint {name} (t = {when:g} s) the taught timing makes the "
-                        f"flange's velocity jump: {robot.joint_names[k]} changes speed by {jump[k]:.3g} rad/s in no "
-                        f"time ({_jump_remedy(before, after)})"))
+                        f"flange's velocity jump: {robot.joint_names[k]} changes speed by "
+                        f"{say(jump[k], 'turn_rate', '.3g')} in no time ({_jump_remedy(before, after)})"))
     return out
 
 

@@ -32,6 +32,7 @@ from .cart.region import clearance_between, dense_substeps
 from .findings import Finding, Reason
 from .motion import SegmentMotion
 from .program import Program
+from .program.units import say, say_span
 from .robot import Robot
 from .robot.model import VECTORISED_ROWS
 
@@ -616,43 +617,47 @@ def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion
 
     if m.min_clearance <= radius:
         add(Reason.SINGULAR, f"the {method} cart law enters the singular region: at t = {m.min_clearance_time:.3f} s "
-            f"the flange is {m.min_clearance:.4f} m from joint 1's axis (needs more than {radius:.4f} m)",
+            f"the flange is {say(m.min_clearance, 'length', '.4f')} from joint 1's axis (needs more than "
+            f"{say(radius, 'length', '.4f')})",
             m.min_clearance_time)
     elif m.min_clearance_between <= radius:
         k = int(np.argmin(m.clearance_between))
         t0, t1 = m.between_times[k], m.between_times[k + 1]
         add(Reason.SINGULAR, f"between the rows at t = {t0:.4f} and {t1:.4f} s the flange may come within "
-            f"{m.min_clearance_between:.5f} m of joint 1's axis (needs more than {radius:.4f} m); {finer}", float(t0))
+            f"{say(m.min_clearance_between, 'length', '.5f')} of joint 1's axis (needs more than "
+            f"{say(radius, 'length', '.4f')}); {finer}", float(t0))
     axes, arm = m.axes, m.rows[:, m.axes:]
     for i, ((lo, hi), vmax, amax) in enumerate(zip(bounds.travel, bounds.velocity_limits, bounds.acceleration_limits)):
         # one axis: "the cart", "the rail"; two: "cart_x", "its travel"
         who, track = ("the cart", "the rail") if axes == 1 else (robot.cart_names[i], "its travel")
         cart = m.rows[:, i]
         if cart.min() < lo - RAIL_SLACK or cart.max() > hi + RAIL_SLACK:
-            add(Reason.RAIL, f"{who} leaves {track} [{lo:g}, {hi:g}] m (reaches {cart.min():.4f}..{cart.max():.4f} m)")
+            add(Reason.RAIL, f"{who} leaves {track} {say_span(lo, hi)} (reaches "
+                f"{say_span(float(cart.min()), float(cart.max()), spec='.4f')})")
         limit = "cart.max_velocity" if axes == 1 else "its cart.max_velocity"
         if vmax and m.cart_speeds[i] > vmax * (1 + SPEED_SLACK):
-            add(Reason.CART_LIMITS, f"{who} moves at {m.cart_speeds[i]:.4f} m/s between rows, over "
-                f"{limit} of {vmax:g} m/s")
+            add(Reason.CART_LIMITS, f"{who} moves at {say(m.cart_speeds[i], 'velocity', '.4f')} between rows, over "
+                f"{limit} of {say(vmax, 'velocity')}")
         limit = "cart.max_acceleration" if axes == 1 else "its cart.max_acceleration"
         if amax and m.cart_accelerations[i] > amax + ACCELERATION_SLACK:
             when = m.acceleration_peak(i)
-            add(Reason.CART_LIMITS, f"{who} accelerates at {m.cart_accelerations[i]:.4f} m/s^2 at t = "
-                f"{when:.3f} s, over {limit} = {amax:g} m/s^2", when)
+            add(Reason.CART_LIMITS, f"{who} accelerates at {say(m.cart_accelerations[i], 'acceleration', '.4f')} "
+                f"at t = {when:.3f} s, over {limit} = {say(amax, 'acceleration')}", when)
     if m.max_joint_speed_ratio > 1 + SPEED_SLACK:
         add(Reason.JOINT_LIMITS, f"{m.fastest_joint} moves at {m.max_joint_speed_ratio:.2f} times its speed limit")
     outside = (arm < robot.lower - JOINT_LIMIT_SLACK) | (arm > robot.upper + JOINT_LIMIT_SLACK)
     if np.any(outside):
         k, j = np.argwhere(outside)[0]
-        add(Reason.JOINT_LIMITS, f"{robot.joint_names[j]} reaches {arm[k, j]:.4f} rad at t = {m.times[k]:.3f} s, "
-            f"outside its limits [{robot.lower[j]:.4f}, {robot.upper[j]:.4f}]", float(m.times[k]))
+        add(Reason.JOINT_LIMITS, f"{robot.joint_names[j]} reaches {say(arm[k, j], 'angle', '.4f')} at "
+            f"t = {m.times[k]:.3f} s, outside its limits {say_span(robot.lower[j], robot.upper[j], 'angle', '.4f')}",
+            float(m.times[k]))
     for col, (band, joint, reason) in enumerate(((bounds.wrist, 4, Reason.WRIST), (bounds.elbow, 2, Reason.ELBOW))):
         if band > 0 and len(m.times):
             value = np.abs(np.sin(arm[:, joint]))
             k = int(np.argmin(value))
             if value[k] < math.sin(band):
                 add(reason, f"at t = {m.times[k]:.3f} s |sin q{joint + 1}| = {value[k]:.4f}, inside the {reason} band "
-                    f"(needs at least sin({band:g} rad) = {math.sin(band):.4f})", float(m.times[k]))
+                    f"(needs at least sin({say(band, 'angle')}) = {math.sin(band):.4f})", float(m.times[k]))
             elif m.arm_between is not None and len(m.arm_between):
                 between = np.nan_to_num(m.arm_between[:, col], nan=np.inf)
                 k = int(np.argmin(between))
@@ -682,11 +687,13 @@ def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion
         name = (*robot.cart_names, *robot.joint_names)[j]
         turns = m.end_error[j] / (2 * np.pi)
         extra = f" ({turns:.2f} turns)" if j >= axes and turns > 0.4 else ""
-        add(Reason.WINDING, f"the arm reaches {motion.end_name} with {name} {m.end_error[j]:.3g} away from the "
+        add(Reason.WINDING, f"the arm reaches {motion.end_name} with {name} "
+            f"{say(m.end_error[j], 'length' if j < axes else 'angle', '.3g')} away from the "
             f"taught value{extra}", motion.t1)
     if m.max_path_error > PATH_TOLERANCE or m.max_timing_error > PATH_TOLERANCE:
         add(Reason.PATH, f"the {'TCP' if motion.tcp is not None else 'flange'} leaves the taught motion by "
             f"{max(m.max_path_error, m.max_timing_error) * 1000:.2f} mm")
     if m.max_orientation_error > ORIENTATION_TOLERANCE:
-        add(Reason.PATH, f"the flange's orientation leaves the taught slerp by {m.max_orientation_error:.2e} rad")
+        add(Reason.PATH, "the flange's orientation leaves the taught slerp by "
+            f"{say(m.max_orientation_error, 'angle', '.2e')}")
     return out

@@ -605,7 +605,7 @@ def test_keep_in_reach_is_reach_unsteered_and_on_one_axis(keep_rows, tmp_path, m
     assert result.exit_code == 1, result.output
     found = re.search(r"segment 1 \(A -> B\): elbow: at t = ([0-9.]+) s every carriage position in the travel \[0, 2\] "
                       r"x \[-0.5, 0.132\] m puts q3 inside the elbow band: the nearest to the wrist centre, "
-                      r"\(([0-9.]+), 0.1320\) m, puts it [0-9.]+ m from joint 1's axis, [0-9.]+ mm beyond the distance "
+                      r"\(([0-9.]+), 0.1320\) m, puts it [0-9.]+ m from joint 1's axis, [0-9.]+ m beyond the distance "
                       r"within which the elbow keeps \|sin q3\| >= sin\(0.3 rad\)", " ".join(result.output.split()))
     assert found, result.output
     t = float(found.group(1))

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..findings import Reason
+from ..program.units import say, say_span
 
 #: Largest disagreement [rad] between the taught turn and a path's that still counts as the
 #: same configuration (anything larger: the taught joints are off by a fraction of a turn).
@@ -183,7 +184,8 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
     if start < 0 or end < 0:  # the callers check the ends first; this is the fallback
         k, x = (k0, cart_start) if start < 0 else (k1, cart_end)
         cause = obstacles.blocked(k, x) or Reason.RAIL
-        return Choice(nan, nan, False, cause, f"the taught cart position {x:.4f} m is not admissible", (), float(t[k]))
+        return Choice(nan, nan, False, cause, f"the taught cart position {say(x, 'length', '.4f')} is not admissible",
+                      (), float(t[k]))
     empty = np.flatnonzero(g.count == 0)
     if empty.size:
         k = int(empty[0])
@@ -191,8 +193,8 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
         if cause == Reason.CROSSING:  # the cylinder alone covers the rail there
             cause = Reason.RAIL
         return Choice(nan, nan, False, cause,
-                      f"at t = {t[k]:.3f} s no cart position on the rail [{obstacles.rail[0]:g}, "
-                      f"{obstacles.rail[1]:g}] m is admissible", (), float(t[k]))
+                      f"at t = {t[k]:.3f} s no cart position on the rail {say_span(*obstacles.rail)} is admissible",
+                      (), float(t[k]))
     # -- stretches: where the gaps of consecutive samples pair one to one, in order -------
     w = g.lo.shape[1]
     g_lo, g_hi = np.ascontiguousarray(g.lo.T), np.ascontiguousarray(g.hi.T)  # (w, M): comparisons run along the samples
@@ -261,9 +263,9 @@ def choose(obstacles: Obstacles, cart_start: float, cart_end: float, angle, taug
         k, cause = _wall(obstacles, g, stretches, best, end)
         cause = _disconnecting(obstacles, cart_start, cart_end) or cause
         return Choice(nan, nan, False, cause,
-                      f"no admissible cart law joins the taught cart positions {cart_start:.4f} m and "
-                      f"{cart_end:.4f} m: at t = {t[k]:.3f} s the {_cause_name(cause)} stands between them", (),
-                      float(t[k]))
+                      f"no admissible cart law joins the taught cart positions {say(cart_start, 'length', '.4f')} and "
+                      f"{say(cart_end, 'length', '.4f')}: at t = {t[k]:.3f} s the {_cause_name(cause)} stands "
+                      "between them", (), float(t[k]))
     want = taught_turn + (0.0 if turns is None else 2 * math.pi * turns)
     options = sorted((abs(turn - want), cost, turn, key) for key, (cost, turn, _b) in final.items())
     miss, cost, turn, key = options[0]

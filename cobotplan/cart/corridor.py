@@ -30,6 +30,7 @@ import numpy as np
 
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
+from ..program.units import say
 from .components import Obstacles, choose
 from .obstacles import ArmObstacles, arm_obstacles, turn_measure, violated
 from .problem import CartLaw, CartProblem, SegmentLaw
@@ -186,7 +187,9 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0, full: bool = True
             need = speed_needed(lo, hi, seg.cart_start, seg.cart_end, dt)
             return Finding(motion.index, Reason.CART_LIMITS,
                            f"{Reason.CART_LIMITS}: getting round the admissible region by t = {times[k]:.3f} s needs "
-                           f"a cart speed of {need:.4g} m/s, cart.max_velocity is {vmax:g} m/s", float(times[k]))
+                           f"a cart speed of {say(need, 'velocity', '.4g')}, cart.max_velocity is "
+                           f"{say(vmax, 'velocity')}",
+                           float(times[k]))
     return Corridor(times, lo, hi, positions.with_radius(keep), arm)
 
 
@@ -376,8 +379,8 @@ def solve(problem: CartProblem) -> CartLaw:
 def _limits_finding(problem: CartProblem, j: int) -> Finding:
     motion = problem.motions[j]
     vmax, amax = problem.max_velocity, problem.max_acceleration
-    limits = " and ".join(f for f in (f"cart.max_velocity = {vmax:g} m/s" if vmax else "",
-                                      f"cart.max_acceleration = {amax:g} m/s^2" if amax else "") if f)
+    limits = " and ".join(f for f in (f"cart.max_velocity = {say(vmax, 'velocity')}" if vmax else "",
+                                      f"cart.max_acceleration = {say(amax, 'acceleration')}" if amax else "") if f)
     return Finding(motion.index, Reason.CART_LIMITS,
                    f"{Reason.CART_LIMITS}: no cart law within {limits or 'the rail'} keeps to the admissible region "
                    f"the taught joints require between {motion.start_name} and {motion.end_name}")

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
+from ..program.units import say
 from .branches import taught_turn
 
 if TYPE_CHECKING:  # .arm is imported where it is used
@@ -78,7 +79,7 @@ def arm_obstacles(problem, j: int, times: np.ndarray, full: bool = True) -> ArmO
             if value < math.sin(band):
                 return Finding(motion.index, reason,
                                f"{reason}: waypoint '{name}' is taught with |sin q{joint + 1}| = {value:.4f}, "
-                               f"inside the {key} band (|sin q{joint + 1}| >= sin({band:g} rad) = "
+                               f"inside the {key} band (|sin q{joint + 1}| >= sin({say(band, 'angle')}) = "
                                f"{math.sin(band):.4f})",
                                motion.t0 if q is motion.q_start else motion.t1)
     branch = None if kin is None else int(arm.branch_of(kin, motion.q_start[1:]))

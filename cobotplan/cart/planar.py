@@ -134,6 +134,7 @@ import numpy as np
 
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
+from ..program.units import Quantity, say, say_span, say_xy
 from ..robot.model import base_targets
 from ..robot.ur import wrap_angle
 from ..threshold import boundary
@@ -433,16 +434,17 @@ def _beyond_reach(problem, motion: SegmentMotion, times: np.ndarray, wrist: np.n
     if bad.size:
         i = int(bad[0])
         t, c, d = float(times[k[i]]), nearest[k[i]], float(np.linalg.norm(wrist[k[i]] - nearest[k[i]]))
-        excess = 1e3 * (d - float(bound[k[i]]))
-        travel = f"[{x_lo:g}, {x_hi:g}] x [{y_lo:g}, {y_hi:g}] m"
+        excess = d - float(bound[k[i]])
+        travel = _box(x_lo, x_hi, y_lo, y_hi)
         if unreachable[i]:
             return _segment_finding(motion, Reason.REACH, f"at t = {t:.3f} s the flange is out of the arm's reach from "
                                     f"every carriage position in the travel {travel}: the nearest to the wrist centre, "
-                                    f"{_xy(c)} m, puts it {d:.4f} m from joint 1's axis", t)
+                                    f"{_xy(c)}, puts it {say(d, 'length', '.4f')} from joint 1's axis", t)
         return _segment_finding(motion, Reason.ELBOW, f"at t = {t:.3f} s every carriage position in the travel "
-                                f"{travel} puts q3 inside the elbow band: the nearest to the wrist centre, {_xy(c)} m, "
-                                f"puts it {d:.4f} m from joint 1's axis, {excess:.1f} mm beyond the "
-                                f"distance within which the elbow keeps |sin q3| >= sin({band:g} rad)", t)
+                                f"{travel} puts q3 inside the elbow band: the nearest to the wrist centre, {_xy(c)}, "
+                                f"puts it {say(d, 'length', '.4f')} from joint 1's axis, "
+                                f"{say(excess, 'length', '.5f')} beyond "
+                                f"the distance within which the elbow keeps |sin q3| >= sin({say(band, 'angle')})", t)
     return far
 
 
@@ -498,13 +500,14 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
     for k, c, reason, where in ((0, start, Reason.START_INSIDE, "first"), (-1, end, Reason.END_INSIDE, "last")):
         d = float(np.linalg.norm(centre[k] - c))
         if d <= problem.clearance:
-            return _segment_finding(motion, reason, f"the flange at the segment's {where} waypoint is {d:.4f} m from "
-                                    f"joint 1's axis (needs more than {problem.clearance:.4f} m)", float(times[k]))
+            return _segment_finding(motion, reason, f"the flange at the segment's {where} waypoint is "
+                                    f"{say(d, 'length', '.4f')} from joint 1's axis (needs more than "
+                                    f"{say(problem.clearance, 'length', '.4f')})", float(times[k]))
         if np.any(c < box_c_lo - 1e-12) or np.any(c > box_c_hi + 1e-12):
             name = motion.start_name if k == 0 else motion.end_name
             return _segment_finding(motion, Reason.RAIL, f"waypoint '{name}' is taught at the carriage position "
-                                    f"({c[0]:.4f}, {c[1]:.4f}) m, outside the travel [{x_lo:g}, {x_hi:g}] x "
-                                    f"[{y_lo:g}, {y_hi:g}] m", float(times[k]))
+                                    f"{_xy(c)}, outside the travel {_box(x_lo, x_hi, y_lo, y_hi)}"
+                                    f"", float(times[k]))
     if robot.analytic is not None:  # a taught waypoint inside the wrist or elbow band
         for key, joint, reason in (("wrist", 4, Reason.WRIST), ("elbow", 2, Reason.ELBOW)):
             band = float(getattr(problem, key, 0.0) or 0.0)
@@ -513,8 +516,8 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
                 value = abs(math.sin(float(q[2 + joint])))
                 if band > 0 and value < math.sin(band):
                     return _segment_finding(motion, reason, f"waypoint '{name}' is taught with |sin q{joint + 1}| = "
-                                            f"{value:.4f}, inside the {key} band (|sin q{joint + 1}| >= sin({band:g} "
-                                            f"rad) = {math.sin(band):.4f})", t)
+                                            f"{value:.4f}, inside the {key} band (|sin q{joint + 1}| >= "
+                                            f"sin({say(band, 'angle')}) = {math.sin(band):.4f})", t)
     # -- the rail: the disk covers every corner of the box ---------------------------------------
     corners = np.array([[x, y] for x in (x_lo, x_hi) for y in (y_lo, y_hi)])
     corner_distance = np.linalg.norm(centre[:, None, :] - corners[None], axis=2)
@@ -522,9 +525,9 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
     if covered.size:
         k = int(covered[0])
         return _segment_finding(motion, Reason.RAIL, f"at t = {times[k]:.3f} s the singular region (radius "
-                                f"{problem.clearance:.4f} m round the flange, at ({centre[k, 0]:.4f}, "
-                                f"{centre[k, 1]:.4f}) m) covers every corner of the travel [{x_lo:g}, {x_hi:g}] x "
-                                f"[{y_lo:g}, {y_hi:g}] m: no carriage position is admissible", float(times[k]))
+                                f"{say(problem.clearance, 'length', '.4f')} round the flange, at {_xy(centre[k])}) "
+                                f"covers every corner of the travel {_box(x_lo, x_hi, y_lo, y_hi)}"
+                                f": no carriage position is admissible", float(times[k]))
     # -- radii at the samples ------------------------------------------------------------
     dt = float(times[1] - times[0])
     step = float(np.max(np.linalg.norm(np.diff(centre, axis=0), axis=1), initial=0.0))
@@ -581,12 +584,12 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
         k = int(empty[0])
         if np.all(corner_distance[k] <= radius[k]):
             return _segment_finding(motion, Reason.RAIL, f"at t = {times[k]:.3f} s the region round the flange "
-                                    f"covers every corner of the travel [{x_lo:g}, {x_hi:g}] x [{y_lo:g}, {y_hi:g}] m",
+                                    f"covers every corner of the travel {_box(x_lo, x_hi, y_lo, y_hi)}",
                                     float(times[k]))
         assert wrist_radius is not None  # the flange's disk alone leaves a free direction unless it covers the box
         return _segment_finding(motion, Reason.REACH, f"at t = {times[k]:.3f} s every carriage position in the travel "
-                                f"puts the flange within {radius[k]:.4f} m or the wrist centre within "
-                                f"{wrist_radius[k]:.4f} m of joint 1's axis", float(times[k]))
+                                f"puts the flange within {say(radius[k], 'length', '.4f')} or the wrist centre within "
+                                f"{say(wrist_radius[k], 'length', '.4f')} of joint 1's axis", float(times[k]))
     rho_start, rho_end = centre[0] - start, centre[-1] - end
     theta_start = math.atan2(rho_start[1], rho_start[0])
     theta_end = math.atan2(rho_end[1], rho_end[0])
@@ -623,7 +626,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
         side = ("the base would have to wind round the flange " + (f"{abs(n)} more time(s) " if n else "")
                 + ("anticlockwise" if n > 0 else "clockwise" if n < 0 else "the direct way"))
         return _segment_finding(motion, Reason.WINDING, f"the taught joint 1 needs the class with {n:+d} turn(s) round "
-                                f"the flange ({side}), which the travel [{x_lo:g}, {x_hi:g}] x [{y_lo:g}, {y_hi:g}] m "
+                                f"the flange ({side}), which the travel {_box(x_lo, x_hi, y_lo, y_hi)} "
                                 f"does not leave room for; the base paths it allows give {given} extra turn(s) of "
                                 f"joint 1" + (f" (asked for {need:+d})" if need else ""), None, reachable)
     # -- the first iterate: a path of the class ---------------------------------------------------
@@ -672,12 +675,13 @@ def _no_class(problem, motion: SegmentMotion, times: np.ndarray, stuck: int, box
         alone = classes(free_arcs(box_lo, box_hi, radius), math.atan2(rho_s[1], rho_s[0]),
                         math.atan2(rho_e[1], rho_e[0]))
         if alone is not None and alone.turns:
-            return _segment_finding(motion, Reason.REACH, f"no carriage path inside the travel [{x_lo:g}, {x_hi:g}] x "
-                                    f"[{y_lo:g}, {y_hi:g}] m joins the taught positions while keeping the wrist "
-                                    f"centre out of the arm's reach hole (at t = {t:.3f} s it blocks the way)", t)
-    return _segment_finding(motion, Reason.CROSSING, f"no carriage path inside the travel [{x_lo:g}, {x_hi:g}] x "
-                            f"[{y_lo:g}, {y_hi:g}] m joins the taught positions {_xy(motion.q_start)} and "
-                            f"{_xy(motion.q_end)} m without entering the region round the flange ({where})",
+            return _segment_finding(motion, Reason.REACH, "no carriage path inside the travel "
+                                    f"{_box(x_lo, x_hi, y_lo, y_hi)} joins the taught positions while keeping the "
+                                    f"wrist centre out of the arm's reach hole (at t = {t:.3f} s it blocks the way)", t)
+    return _segment_finding(motion, Reason.CROSSING, "no carriage path inside the travel "
+                            f"{_box(x_lo, x_hi, y_lo, y_hi)} joins the taught positions "
+                            f"{_xy(motion.q_start, unit=False)} and {_xy(motion.q_end)} without entering the region "
+                            f"round the flange ({where})",
                             t if stuck < len(times) - 1 else None)
 
 
@@ -713,8 +717,15 @@ def max_radius(problem: CartProblem, j: int) -> float:
     return boundary(passes, low, high, RADIUS_BISECTIONS)
 
 
-def _xy(q) -> str:
-    return f"({float(q[0]):.4f}, {float(q[1]):.4f})"
+def _xy(q, unit: bool = True) -> str:
+    """A carriage position (x, y) [m] in the program's units, with the unit unless not ``unit``."""
+    text = say_xy(q)
+    return text if unit else text.rsplit(" ", 1)[0]
+
+
+def _box(x_lo: float, x_hi: float, y_lo: float, y_hi: float) -> str:
+    """The carriage's travel [m] in the program's units: ``'[0, 1500] x [-400, 400] mm'``."""
+    return f"{say_span(x_lo, x_hi).rsplit(' ', 1)[0]} x {say_span(y_lo, y_hi)}"
 
 
 # -- the whole program: runs of segments and their spline ----------------------------------------
@@ -1118,7 +1129,7 @@ def _arm_check(problem, geo: Geometry, cart: np.ndarray) -> Finding | None:
     if bad.size:
         k = int(bad[0])
         return _segment_finding(motion, Reason.REACH, f"at t = {geo.times[k]:.3f} s the flange is out of the arm's "
-                                f"reach from the carriage at {_xy(cart[k])} m", float(geo.times[k]))
+                                f"reach from the carriage at {_xy(cart[k])}", float(geo.times[k]))
     for key, joint, reason in (("wrist", 4, Reason.WRIST), ("elbow", 2, Reason.ELBOW)):
         band = float(getattr(problem, key, 0.0) or 0.0)
         if band <= 0:
@@ -1252,8 +1263,9 @@ def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Fi
                     dipped = True
                 turn = joint1_turn(problem.robot, m, geo.times, cart)
                 if abs(turn - geo.turn) > TURN_RESIDUAL_TOLERANCE:
-                    out[j] = _segment_finding(m, Reason.WINDING, f"the base path turns joint 1 by {turn:.3f} rad, the "
-                                              f"taught joints by {geo.turn:.3f} rad")
+                    out[j] = _segment_finding(m, Reason.WINDING, "the base path turns joint 1 by "
+                                              f"{say(turn, 'angle', '.3f')}, the taught joints by "
+                                              f"{say(geo.turn, 'angle', '.3f')}")
                     continue
                 checked = _arm_check(problem, geo, cart)
                 if checked is not None:
@@ -1273,9 +1285,10 @@ def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Fi
 
 def _describe(velocity, acceleration) -> str:
     parts = []
-    for name, values, unit in (("cart.max_velocity", velocity, "m/s"), ("cart.max_acceleration", acceleration,
-                                                                       "m/s^2")):
-        given = [f"{AXES[a]} {v:g} {unit}" for a, v in enumerate(values) if v]
+    kinds: tuple[tuple[str, tuple, Quantity], ...] = (("cart.max_velocity", velocity, "velocity"),
+                                                      ("cart.max_acceleration", acceleration, "acceleration"))
+    for name, values, quantity in kinds:
+        given = [f"{AXES[a]} {say(v, quantity)}" for a, v in enumerate(values) if v]
         if given:
             parts.append(f"{name} ({', '.join(given)})")
     return " and ".join(parts) or "the travel"
@@ -1344,9 +1357,10 @@ def _limits_finding(problem, run: list[int], data: _Run, velocity, acceleration)
             low = mid
         else:
             high = mid
-    unit = "m/s" if kind == "velocity" else "m/s^2"
     key = "max_velocity" if kind == "velocity" else "max_acceleration"
+    quantity: Quantity = "velocity" if kind == "velocity" else "acceleration"
     segments = ", ".join(f"{problem.motions[j].start_name} -> {problem.motions[j].end_name}" for j in run)
     return _segment_finding(motion, Reason.CART_LIMITS, f"the {AXES[axis]} axis needs more {kind} to keep to the "
                             f"admissible region the taught joints require ({segments}): a law passes with cart.{key} "
-                            f"{high:.4g} {unit} for {AXES[axis]}, the program gives {current:g} {unit}")
+                            f"{say(high, quantity, '.4g')} for {AXES[axis]}, the program gives "
+                            f"{say(current, quantity)}")

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..findings import Finding, Reason
 from ..motion import SegmentMotion
+from ..program.units import say, say_span
 from ..robot.model import axis_distance
 
 #: The two sides of a blob: the cart behind the flange (x_C < x_P) or ahead of it.
@@ -275,8 +276,8 @@ def assess_ends(reg: Region, cart_start, cart_end, segment: int) -> Finding | No
         if d <= reg.radius:
             where = "first" if k == 0 else "last"
             return Finding(segment, reason,
-                           f"{reason}: the flange at the segment's {where} waypoint is {d:.4f} m from joint 1's "
-                           f"axis (needs more than {reg.radius:.4f} m)", float(t[k]))
+                           f"{reason}: the flange at the segment's {where} waypoint is {say(d, 'length', '.4f')} from "
+                           f"joint 1's axis (needs more than {say(reg.radius, 'length', '.4f')})", float(t[k]))
     return None
 
 
@@ -304,8 +305,8 @@ def assess(reg: Region, cart_start: float, cart_end: float, rail: tuple[float, f
                      else f"on the side the taught cart positions impose ({SIDE_NAMES[forced]})")
             return Finding(segment, Reason.RAIL,
                            f"{Reason.RAIL}: between t = {t[first]:.3f} s and {t[last]:.3f} s the region blocks "
-                           f"the rail [{lo:g}, {hi:g}] m {which} (at t = {t[k]:.3f} s it spans "
-                           f"[{reg.lower[k]:.4f}, {reg.upper[k]:.4f}] m)", float(t[k]))
+                           f"the rail {say_span(lo, hi)} {which} (at t = {t[k]:.3f} s it spans "
+                           f"{say_span(reg.lower[k], reg.upper[k], spec='.4f')})", float(t[k]))
     return None
 
 

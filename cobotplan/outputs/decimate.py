@@ -48,6 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..program.units import SI, Units
 from ..robot import Robot
 from ..verify import Bounds
 
@@ -122,12 +123,14 @@ class Deviation:
         return (self.flange <= bound.flange and self.joint <= bound.joint
                 and (self.cart is None or self.cart <= bound.cart) and self.unkept_row < 0)
 
-    def describe(self) -> str:
+    def describe(self, units: Units = SI) -> str:
+        """The deviations, and the clearance kept in ``units``' length (the program's, in messages)."""
         text = f"flange {self.flange * 1000:.4f} mm, joints {self.joint:.2e} rad"
         if self.cart is not None:
             text += f", cart {self.cart * 1000:.4f} mm"
         if self.clearance is not None:
-            text += f"; flange at least {self.clearance:.6f} m from joint 1's axis"
+            text += (f"; flange at least {units.number(self.clearance, 'length', '.6f')} {units.length} "
+                     "from joint 1's axis")
         if self.unkept_row >= 0:
             text += f"; nearer a singularity than the plan keeps at row {self.unkept_row}"
         return text

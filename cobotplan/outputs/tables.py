@@ -8,6 +8,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..plan import Plan
+from ..program.units import FEWER_DECIMALS
 from ..threshold import quote
 
 if TYPE_CHECKING:
@@ -19,14 +20,15 @@ def _fmt(value: float, spec: str = ".4f") -> str:
 
 
 def plan_table(plan: Plan, verbose: bool = False) -> Table:
-    """Per-segment summary: method, clearance, end joint error, samples, time, status
-    (``verbose``: also the cart solver's iterations and the IK method)."""
+    """Per-segment summary: method, clearance (in the program's length unit), end joint error,
+    samples, time, status (``verbose``: also the cart solver's iterations and the IK method)."""
+    units = plan.program.units
     table = Table(title=escape(f"{plan.program.display_name}: {plan.method} on {plan.robot.name}"),
                   title_justify="left")
     columns: tuple[tuple[str, JustifyMethod], ...] = (
-        ("seg", "right"), ("from -> to", "left"), ("method", "left"), ("min clearance m", "right"),
-        ("between rows m", "right"), ("end joint err", "right"), ("path err mm", "right"), ("samples", "right"),
-        ("solve s", "right"), ("status", "left")) + ((("solver", "left"),) if verbose else ())
+        ("seg", "right"), ("from -> to", "left"), ("method", "left"), (f"min clearance {units.length}", "right"),
+        (f"between rows {units.length}", "right"), ("end joint err", "right"), ("path err mm", "right"),
+        ("samples", "right"), ("solve s", "right"), ("status", "left")) + ((("solver", "left"),) if verbose else ())
     for col, just in columns:
         table.add_column(col, justify=just)
     for seg in plan.segments:
@@ -34,13 +36,18 @@ def plan_table(plan: Plan, verbose: bool = False) -> Table:
         status = "ok" if seg.ok else (str(seg.reason) if seg.joints is None else "FAILED")
         table.add_row(
             str(seg.motion.index), escape(f"{seg.motion.start_name} -> {seg.motion.end_name}"), plan.method,
-            _fmt(m.min_clearance, ".6f") if m else "-", _fmt(m.min_clearance_between, ".6f") if m else "-",
+            _clearance(units, m.min_clearance) if m else "-", _clearance(units, m.min_clearance_between) if m else "-",
             _fmt(m.end_joint_error, ".1e") if m else "-",
             _fmt(m.max_path_error * 1e3, ".4f") if m else "-",
             str(len(seg.motion.times)), _fmt(seg.seconds, ".3f"), status,
             *((_solver(seg),) if verbose else ()),
         )
     return table
+
+
+def _clearance(units, value: float) -> str:
+    """A clearance [m] to a micrometre, in the program's length unit."""
+    return "-" if value != value else units.number(value, "length", ".6f")
 
 
 def _solver(seg) -> str:
@@ -53,14 +60,16 @@ def _solver(seg) -> str:
 
 
 def check_table(result) -> Table:
-    """Per-segment verdicts of ``check`` for one program."""
+    """Per-segment verdicts of ``check`` for one program (max r_C in the program's length unit)."""
+    units = result.units
     table = Table(title=escape(f"{result.path}: {result.name}"), title_justify="left")
-    for col in ("seg", "from -> to", "feasible", "reason", "max r_C m", "hints and warnings"):
+    for col in ("seg", "from -> to", "feasible", "reason", f"max r_C {units.length}", "hints and warnings"):
         table.add_column(col)
     for s in result.segments:
         notes = [*s.hints, *(f"warning: {w}" for w in s.warnings)]
         if s.detail and not s.feasible:
             notes.insert(0, s.detail)
+        radius = quote(units.from_si(s.max_radius, "length"), 4 - FEWER_DECIMALS.get(units.length, 0), up=False)
         table.add_row(str(s.index), escape(f"{s.start} -> {s.end}"), "yes" if s.feasible else "NO",
-                      s.reason or "-", quote(s.max_radius, 4, up=False), escape("\n".join(notes)) or "-")
+                      s.reason or "-", radius, escape("\n".join(notes)) or "-")
     return table

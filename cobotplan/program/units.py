@@ -7,21 +7,34 @@ everywhere, and keeps the declared :class:`Units` so that messages and commands
 can show values the way the user wrote them.
 
 Which field holds which quantity is defined once, here, by :func:`quantity_at`.
+
+Messages quote values as the program wrote them. The planner works in SI and phrases its
+findings and warnings with :func:`say` (and :func:`say_span`, :func:`say_xy`), which show an
+SI value in the units of the program being planned: the stage entries run inside
+:func:`shown_in` with the program's units, the way ``numpy.printoptions`` sets how arrays
+print. Outside it, values show in SI.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import re
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from typing import Literal
 
 from pydantic import BaseModel, ConfigDict
 
 #: The physical quantity of a number in a program.
-Quantity = Literal["length", "angle", "velocity", "acceleration", "time"]
+Quantity = Literal["length", "angle", "velocity", "acceleration", "time", "turn_rate"]
 
 #: Written length units and how many of them make one metre.
 PER_METRE = {"m": 1.0, "mm": 1000.0}
+
+#: Decimals fewer than SI's that a written unit needs for the same resolution (1e-4 m is 0.1 mm;
+#: 1e-4 rad is 0.006 deg).
+FEWER_DECIMALS = {"mm": 3, "deg": 1}
 
 
 class Units(BaseModel):
@@ -38,16 +51,18 @@ class Units(BaseModel):
         return self.length == "m" and self.angle == "rad"
 
     def name(self, quantity: Quantity) -> str:
-        """The written unit of ``quantity``: ``mm``, ``mm/s``, ``mm/s^2``, ``deg``, ``s`` ..."""
+        """The written unit of ``quantity``: ``mm``, ``mm/s``, ``mm/s^2``, ``deg``, ``deg/s``, ``s`` ..."""
         if quantity == "angle":
             return self.angle
+        if quantity == "turn_rate":
+            return self.angle + "/s"
         if quantity == "time":
             return "s"
         return self.length + {"length": "", "velocity": "/s", "acceleration": "/s^2"}[quantity]
 
     def to_si(self, value: float, quantity: Quantity) -> float:
-        """A written value -> SI (m, rad, m/s, m/s^2, s)."""
-        if quantity == "angle":
+        """A written value -> SI (m, rad, m/s, m/s^2, rad/s, s)."""
+        if quantity in ("angle", "turn_rate"):
             return math.radians(value) if self.angle == "deg" else value
         if quantity == "time" or self.length == "m":
             return value
@@ -55,11 +70,25 @@ class Units(BaseModel):
 
     def from_si(self, value: float, quantity: Quantity) -> float:
         """An SI value -> the written units (the inverse of :meth:`to_si`)."""
-        if quantity == "angle":
+        if quantity in ("angle", "turn_rate"):
             return math.degrees(value) if self.angle == "deg" else value
         if quantity == "time" or self.length == "m":
             return value
         return value * PER_METRE[self.length]
+
+    def spec(self, quantity: Quantity, spec: str) -> str:
+        """The format spec for written values of ``quantity`` that matches ``spec`` for SI ones: a
+        fixed-point one (``.4f``) keeps its resolution, so it loses decimals in mm or deg
+        (:data:`FEWER_DECIMALS`); others (``g``, ``.3e``) stay as they are."""
+        fixed = re.fullmatch(r"([^.]*)\.(\d+)f", spec)
+        if not fixed:
+            return spec
+        fewer = FEWER_DECIMALS.get(self.name(quantity).split("/")[0], 0)
+        return f"{fixed[1]}.{max(0, int(fixed[2]) - fewer)}f"
+
+    def number(self, value: float, quantity: Quantity, spec: str = "g") -> str:
+        """An SI value in the written units, without its unit, formatted as :meth:`spec` says."""
+        return format(self.from_si(float(value), quantity), self.spec(quantity, spec))
 
     def show(self, value: float, quantity: Quantity) -> str:
         """An SI value as the user writes it, with its unit: ``'500 mm'``, ``'90 deg'``."""
@@ -72,6 +101,42 @@ class Units(BaseModel):
 
 #: SI: what a program without ``units`` is written in.
 SI = Units()
+
+_SHOWN: ContextVar[Units] = ContextVar("cobotplan_shown_units", default=SI)
+
+
+@contextmanager
+def shown_in(units: Units) -> Iterator[None]:
+    """Within the block, :func:`say` shows values in ``units`` (the program being planned)."""
+    token = _SHOWN.set(units)
+    try:
+        yield
+    finally:
+        _SHOWN.reset(token)
+
+
+def shown() -> Units:
+    """The units :func:`say` shows values in here (SI outside :func:`shown_in`)."""
+    return _SHOWN.get()
+
+
+def say(value: float, quantity: Quantity, spec: str = "g") -> str:
+    """An SI value as the program being planned writes it, with its unit: ``'308.4 mm'`` for
+    ``say(0.30840, "length", ".4f")`` in a mm program, ``'0.3084 m'`` in SI (:meth:`Units.number`)."""
+    units = _SHOWN.get()
+    return f"{units.number(value, quantity, spec)} {units.name(quantity)}"
+
+
+def say_span(low: float, high: float, quantity: Quantity = "length", spec: str = "g") -> str:
+    """A range of SI values as the program writes it: ``'[0, 1500] mm'``."""
+    units = _SHOWN.get()
+    return f"[{units.number(low, quantity, spec)}, {units.number(high, quantity, spec)}] {units.name(quantity)}"
+
+
+def say_xy(xy: Sequence[float], spec: str = ".4f") -> str:
+    """A carriage position (x, y) [m] as the program writes it: ``'(512.3, -40.0) mm'``."""
+    units = _SHOWN.get()
+    return "(" + ", ".join(units.number(float(v), "length", spec) for v in xy[:2]) + f") {units.length}"
 
 
 def quantity_at(loc: Sequence[str | int], cart_axes: int = 1) -> Quantity | None:
