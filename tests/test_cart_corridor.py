@@ -189,3 +189,65 @@ def test_a_release_in_vain_leaves_the_findings_and_the_laws_as_they_were(tmp_pat
     alone = solve(plan.problem.replace(motions=plan.problem.motions[:1]), "corridor").segments[0]
     assert not isinstance(alone, Finding)
     np.testing.assert_array_equal(plan.segments[0].cart.positions, alone.positions)
+
+
+# -- a speed limit far above what the motion needs ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("max_velocity", [None, 0.1, 25.0, 100.0])
+def test_a_generous_speed_limit_plans_as_no_limit_does(tmp_path, max_velocity):
+    """The paper's line at a 0.05 s step plans without a speed limit; so it must under any larger one (a
+    limit only removes laws from what no limit allows). The samples are padded for the cart's speed between
+    them, and 25 m/s over 0.05 s is 1.25 m: padded by the limit the flange's disk covered the taught cart
+    positions and the program was refused as a crossing. The rows keep clear of r_C and within the limit."""
+    from pathlib import Path
+
+    from props import check_trajectory
+    from typer.testing import CliRunner
+
+    from cobotplan.cli import app
+
+    text = (Path(__file__).resolve().parent.parent / "programs" / "paper_ur10_line.yaml").read_text()
+    assert "  step: 0.03947108742845865\n" in text and "  limits: [0.0, 1.0]\n" in text
+    text = text.replace("  step: 0.03947108742845865\n", "  step: 0.05\n")
+    if max_velocity is not None:
+        text = text.replace("  limits: [0.0, 1.0]\n", f"  limits: [0.0, 1.0]\n  max_velocity: {max_velocity}\n")
+    path, out = tmp_path / "paper.yaml", tmp_path / "paper.csv"
+    path.write_text(text)
+    result = CliRunner().invoke(app, ["plan", str(path), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    figures = check_trajectory(path, out)
+    assert figures["min_clearance"] > 0.2
+    rows = np.loadtxt(out, delimiter=",", skiprows=1)
+    speed = np.abs(np.diff(rows[:, 1]) / np.diff(rows[:, 0]))
+    assert max_velocity is None or speed.max() <= max_velocity
+
+
+@pytest.mark.parametrize("max_velocity", [None, "[0.25, 0.15]", "[25, 25]", "[100, 0.15]"])
+def test_a_generous_speed_limit_plans_as_no_limit_does_on_two_axes(tmp_path, max_velocity):
+    """The same on a carriage: planar_ur5_costlier_way_round plans without speed limits and with its own;
+    padded for 25 m/s its law needed 55 m/s^2 of acceleration and the program was refused."""
+    from pathlib import Path
+
+    from props import check_trajectory
+    from typer.testing import CliRunner
+
+    from cobotplan.cli import app
+
+    text = (Path(__file__).resolve().parent.parent / "programs" / "planar_ur5_costlier_way_round.yaml").read_text()
+    assert "  max_velocity: [0.25, 0.15]\n" in text
+    text = text.replace("  max_velocity: [0.25, 0.15]\n", "" if max_velocity is None else
+                        f"  max_velocity: {max_velocity}\n")
+    path, out = tmp_path / "carriage.yaml", tmp_path / "carriage.csv"
+    path.write_text(text)
+    result = CliRunner().invoke(app, ["plan", str(path), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    check_trajectory(path, out)
+    rows = np.loadtxt(out, delimiter=",", skiprows=1)
+    if max_velocity is not None:
+        for axis, limit in enumerate(yaml_list(max_velocity)):
+            assert np.abs(np.diff(rows[:, 1 + axis]) / np.diff(rows[:, 0])).max() <= limit
+
+
+def yaml_list(text: str) -> list[float]:
+    return [float(v) for v in text.strip("[]").split(",")]

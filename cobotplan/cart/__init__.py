@@ -9,6 +9,7 @@ require) and :mod:`.qp` (the banded QP solver).
 
 from __future__ import annotations
 
+import dataclasses
 from importlib import import_module
 
 from .problem import CartLaw, CartProblem, Guess, SegmentLaw, SegmentProblem
@@ -29,4 +30,10 @@ def solve(problem: CartProblem, method: str) -> CartLaw:
         raise ValueError(f"unknown method '{method}' (known: {', '.join(_MODULES)})")
     name = "planar" if method == "corridor" and problem.axes > 1 else _MODULES[method]
     module = import_module(f".{name}", __name__)
-    return module.solve(problem)
+    law = module.solve(problem)
+    if method == "corridor" and not problem.loose and any(problem.velocity_limits) and not law.ok:
+        # padded for speed limits far above the motion's, a feasible program can find no law
+        loose = module.solve(problem.replace(loose=True))
+        if loose.ok:
+            return dataclasses.replace(loose, seconds=law.seconds + loose.seconds)
+    return law

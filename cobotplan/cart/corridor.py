@@ -164,8 +164,10 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0, full: bool = True
     dt = float(times[1] - times[0])
     positions = problem.regions[j]
     step = float(np.max(np.hypot(np.diff(positions.x_rel), np.diff(positions.y_rel)), initial=0.0))
-    # the cart's own speed between samples: its limit, else a generous bound by the flange's
-    speed = vmax if vmax else max(step / dt, 0.05)
+    # the cart's own speed between samples: its limit, else (or when ``loose``, if lower) a generous
+    # bound by the flange's
+    guess = max(step / dt, 0.05)
+    speed = (min(vmax, guess) if problem.loose else vmax) if vmax else guess
     radius = planning_radius(step, keep, speed, dt) + extra
     reg = positions.with_radius(radius)
     arm = arm_obstacles(problem, j, times, full)

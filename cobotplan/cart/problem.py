@@ -90,6 +90,11 @@ class CartProblem:
             the planner widens it where the arm's joints turn too fast near the axis.
         turns: Per segment, extra whole turns of joint 1 to realise instead of the taught
             ones (None: the taught ones); to explore alternatives for hints.
+        loose: The corridor pads its samples for the cart's motion between them at its speed
+            limit; loose, at no more than a generous bound by the flange's speed. A limit far
+            above what the motion needs (25 m/s over a 0.02 s sample is half a metre) can pad
+            every law away; :func:`.solve` then plans loose, and the corridor's check between
+            samples widens the padding where the law moves faster after all.
     """
 
     robot: Robot
@@ -104,6 +109,7 @@ class CartProblem:
     elbow: float = 0.0
     keep: tuple[float | None, ...] | None = None
     turns: tuple[int | None, ...] | None = None
+    loose: bool = False
 
     @property
     def axes(self) -> int:
@@ -241,6 +247,11 @@ class CartLaw:
     iterations: int = 0
     converged: bool = True
     note: str = ""
+
+    @property
+    def ok(self) -> bool:
+        """Every segment has a law."""
+        return not any(isinstance(s, Finding) for s in self.segments)
 
 
 def segment_by_segment(problem: CartProblem, method: str, law) -> CartLaw:
