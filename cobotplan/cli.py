@@ -357,7 +357,13 @@ def check(
         if not r.valid:
             for e in r.errors:
                 out.flag("error", e)
-        elif not json_out:
+        elif json_out:
+            continue
+        elif out.verbosity < 0:  # quiet: the findings alone, a line per refused segment
+            for s in r.segments:
+                if not s.feasible:
+                    out.flag("failed", f"{r.path}: segment {s.index} ({s.start} -> {s.end}): {s.detail or s.reason}")
+        else:
             out.console().print(check_table(r))
     if not all(r.valid for r in results):
         raise typer.Exit(EXIT_INPUT)

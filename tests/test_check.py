@@ -358,3 +358,22 @@ def test_a_two_axis_hint_writes_the_travel_box_whole():
     _, doc = run_json(path)
     hints = [h for s in doc["programs"][0]["segments"] for h in s["hints"] if "widen cart.limits" in h]
     assert hints and all("(now the travel [0, 2] x [-0.01, 0.01] m)" in h for h in hints), hints
+
+
+@pytest.mark.parametrize("where", ["global", "command"])
+def test_quiet_check_prints_the_findings_alone(where):
+    """-q prints only errors and findings: a line per refused segment with its finding, nothing for a
+    feasible program, and the exit codes of the verdicts."""
+    from cobotplan.check import check_file
+
+    programs = Path(__file__).resolve().parent.parent / "programs"
+    refused, feasible = programs / "infeasible_crossing.yaml", programs / "paper_ur10_line.yaml"
+    args = ["-q", "check"] if where == "global" else ["check", "-q"]
+    result = runner.invoke(app, [*args, str(refused), str(feasible)])
+    assert result.exit_code == 1
+    expected = [f"failed: {refused}: segment {s.index} ({s.start} -> {s.end}): {s.detail}"
+                for s in check_file(refused).segments if not s.feasible]
+    assert len(expected) == 1 and "crossing:" in expected[0]
+    assert result.output.splitlines() == expected
+    alone = runner.invoke(app, [*args, str(feasible)])
+    assert alone.exit_code == 0 and alone.output == ""
