@@ -340,3 +340,24 @@ def test_csv_with_velocities_has_both_cart_columns(units):
     np.testing.assert_allclose(table[:, 9:], vel * scale, rtol=NUMBER_RELATIVE_ERROR, atol=0)
     if units == "deg":  # the y axis in mm too: 0.1 m is 100 mm at the start
         assert table[0, 1:3].tolist() == [500.0, 100.0]
+
+
+@pytest.mark.parametrize("last, chunk_rows", [(1e-6, 20_000), (1e-6, 2), (0.25, 20_000)])
+def test_row_times_too_close_for_12_digits_are_written_apart(last, chunk_rows):
+    """No time appears twice (the contract): a 1e-6 s interval at t = 1999998 s is below what 12 significant
+    digits tell apart, so t gets the digits that write every row apart and round-trip to its own interval;
+    the other columns keep 12 digits, and rows that 12 digits tell apart are written as ever."""
+    times = np.array([0.0, 999_999.0, 1_999_998.0, 1_999_998.0 + last])
+    joints = np.tile(np.array([0.5, 1 / 3, -np.pi, 0.1, 0.2, 0.3, 0.4]), (4, 1))
+    traj = Trajectory(times, joints, UR_JOINTS, (0, 1, 2, 3))
+    text = "".join(export.csv_chunks(traj, chunk_rows=chunk_rows))
+    rows = _parse(text)[2]
+    written = [row[0] for row in rows]
+    assert len(set(written)) == len(written) == 4
+    read = np.array([float(t) for t in written])
+    np.testing.assert_allclose(np.diff(read), np.diff(times), rtol=1e-6, atol=0)
+    assert all(row[1:] == [export.NUMBER % v for v in joints[0]] for row in rows)
+    if last == 0.25:  # 12 digits tell these apart: the text is the usual one
+        assert written == [export.NUMBER % t for t in times]
+    else:
+        assert export.NUMBER % times[2] == export.NUMBER % times[3]  # what the 12 digits would have written

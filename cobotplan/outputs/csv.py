@@ -19,7 +19,8 @@ rad). Two options extend it for controllers:
     gives exactly 0, and -0.0 is written 0); an array (N, axes + 6) [m/s, rad/s] writes those instead,
     e.g. the exact derivatives of the plan at a rate (``velocities=True``).
 
-Numbers are written with :data:`NUMBER` (``%.12g``), :data:`CHUNK_ROWS` rows at a time, so
+Numbers are written with :data:`NUMBER` (``%.12g``; t with more digits where rows would be closer
+than it tells apart: :func:`time_digits`), :data:`CHUNK_ROWS` rows at a time, so
 that a million rows go to the file as they are formatted (:func:`csv_chunks`, and
 :meth:`cobotplan.outputs.files.Staging.text`).
 The text is made by numpy a block at a time (:func:`format_rows`), the same characters as
@@ -28,6 +29,7 @@ Python's ``%`` formatting, which writes the few numbers the vectorised path leav
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from functools import cache
 from typing import TYPE_CHECKING
@@ -232,14 +234,36 @@ def _format_g12(values: np.ndarray, seps: np.ndarray) -> bytes:
     return table.tobytes().translate(None, b"\0")
 
 
+#: Largest ratio of the latest time to the least row spacing that :data:`NUMBER` writes apart (with
+#: ten units of its last digit between rows); beyond it t gets more digits (:func:`time_digits`).
+TIME_SPAN_RATIO = 1e10
+
+
+def time_digits(times: np.ndarray) -> int:
+    """Significant digits that write every row time apart: 12 (:data:`NUMBER`) unless the rows are
+    closer than ten units of the 12th digit of the latest time (a 1e-6 s step at t = 2e6 s), then
+    up to 17 (enough to write any float exactly)."""
+    if len(times) < 2:
+        return _DIGITS
+    ratio = float(np.max(np.abs(times))) / float(np.min(np.diff(times)))
+    if not ratio > TIME_SPAN_RATIO:
+        return _DIGITS
+    return min(17, _DIGITS + math.ceil(math.log10(ratio / TIME_SPAN_RATIO)))
+
+
 def _chunks(header: list[str], times: np.ndarray, joints: np.ndarray, rates: np.ndarray | None,
             scale: np.ndarray | None, chunk_rows: int) -> Iterator[str]:
     yield ",".join(header) + "\n"
+    digits = time_digits(times)
     for a in range(0, len(times), chunk_rows):
         columns = [joints[a:a + chunk_rows]] + ([] if rates is None else [rates[a:a + chunk_rows]])
         if scale is not None:
             columns = [c * scale for c in columns]
-        yield format_rows(np.column_stack([times[a:a + chunk_rows], *columns]))
+        if digits == _DIGITS:
+            yield format_rows(np.column_stack([times[a:a + chunk_rows], *columns]))
+            continue
+        rest = format_rows(np.column_stack(columns)).splitlines(keepends=True)
+        yield "".join(f"{t + 0.0:.{digits}g},{line}" for t, line in zip(times[a:a + chunk_rows].tolist(), rest))
 
 
 def csv_text(traj: Trajectory, velocities: bool | np.ndarray = False, units: str = "si") -> str:
