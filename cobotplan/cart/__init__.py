@@ -31,7 +31,7 @@ def solve(problem: CartProblem, method: str) -> CartLaw:
     name = "planar" if method == "corridor" and problem.axes > 1 else _MODULES[method]
     module = import_module(f".{name}", __name__)
     law = module.solve(problem)
-    if method == "corridor" and not problem.loose and any(problem.velocity_limits) and not law.ok:
+    if method == "corridor" and not problem.loose and not law.ok and problem.loose_differs:
         # padded for speed limits far above the motion's, a feasible program can find no law
         loose = module.solve(problem.replace(loose=True))
         if loose.ok:

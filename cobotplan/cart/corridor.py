@@ -161,14 +161,9 @@ def corridor(problem: CartProblem, j: int, extra: float = 0.0, full: bool = True
     seg = problem.segment(j)
     keep = seg.keep_radius
     vmax = problem.max_velocity
-    dt = float(times[1] - times[0])
     positions = problem.regions[j]
-    step = float(np.max(np.hypot(np.diff(positions.x_rel), np.diff(positions.y_rel)), initial=0.0))
-    # the cart's own speed between samples: its limit, else (or when ``loose``, if lower) a generous
-    # bound by the flange's
-    guess = max(step / dt, 0.05)
-    speed = (min(vmax, guess) if problem.loose else vmax) if vmax else guess
-    radius = planning_radius(step, keep, speed, dt) + extra
+    step, dt = problem.flange_steps[j]
+    radius = planning_radius(step, keep, problem.pad_speed(j, vmax), dt) + extra
     reg = positions.with_radius(radius)
     arm = arm_obstacles(problem, j, times, full)
     if isinstance(arm, Finding):

@@ -165,13 +165,9 @@ CCP_TOLERANCE = 1e-5
 #: Most convex programs per run of segments.
 CCP_ITERATIONS = 30
 #: Interior-point iterations allowed per convex program (a feasible one takes 10 to 30), and per
-#: program of the search for the least limit that passes.
+#: program of the search for the limit that stops a law (:func:`_limits_finding`).
 PROGRAM_ITERATIONS = 60
 HINT_ITERATIONS = 40
-#: Bisection steps on a limit when the limits admit no law, and the ratio at which they stop
-#: (the value that passes is within this factor of one that does not).
-LIMIT_BISECTIONS = 8
-LIMIT_FACTOR = 1.02
 #: Samples of the path of each class along which joint 1's turn is measured.
 TURN_SAMPLES = 256
 #: Sub-intervals per constraint interval of the check between samples.
@@ -532,9 +528,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
     dt = float(times[1] - times[0])
     step = float(np.max(np.linalg.norm(np.diff(centre, axis=0), axis=1), initial=0.0))
     (vx, vy), _ = _limits(problem)
-    guess = max(step / dt, 0.05)
-    vx, vy = ((min(v, guess) if problem.loose else v) if v else guess for v in (vx, vy))
-    speed = math.hypot(vx, vy)
+    speed = math.hypot(problem.pad_speed(j, vx), problem.pad_speed(j, vy))
     radius = np.full(len(times), planning_radius(step, keep, speed, dt) + extra)
     d_start = np.linalg.norm(centre - start, axis=1)
     d_end = np.linalg.norm(centre - end, axis=1)
@@ -1317,11 +1311,10 @@ def _measured(spline: PlanarSpline, kind: str, axis: int) -> float:
 
 
 def _limits_finding(problem, run: list[int], data: _Run, velocity, acceleration) -> Finding:
-    """Which limit stops the law, and a value of it that passes.
+    """Which limit stops the law.
 
-    Each limit is relaxed on its own; the law found without it needs some value of it (a value that
-    passes). The limit that needs the smallest increase is named, its value narrowed by bisection on
-    the first convex program (within a factor :data:`LIMIT_FACTOR` of one that does not pass).
+    Each limit is relaxed on its own; the law found without it needs some value of it, and the limit
+    that needs the smallest increase (and passes the first convex program with it) is named.
     """
     motion = problem.motions[run[0]]
     lead = _generic_limits(problem, run[0])
@@ -1349,19 +1342,12 @@ def _limits_finding(problem, run: list[int], data: _Run, velocity, acceleration)
     kind, axis, high, current = best
     if _feasible(data, *with_value(kind, axis, high)) is None:  # the measure on a fine grid fell short
         return lead
-    low = current
-    for _ in range(LIMIT_BISECTIONS):
-        if high / low < LIMIT_FACTOR:
-            break
-        mid = math.sqrt(low * high)
-        if _feasible(data, *with_value(kind, axis, mid)) is None:
-            low = mid
-        else:
-            high = mid
     key = "max_velocity" if kind == "velocity" else "max_acceleration"
     quantity: Quantity = "velocity" if kind == "velocity" else "acceleration"
     segments = ", ".join(f"{problem.motions[j].start_name} -> {problem.motions[j].end_name}" for j in run)
+    # ``high`` passes the first convex program only: a higher limit pads the samples more (its law may then
+    # need more still), so the finding names the limit and leaves its value to check's hints, which plan it
     return _segment_finding(motion, Reason.CART_LIMITS, f"the {AXES[axis]} axis needs more {kind} to keep to the "
-                            f"admissible region the taught joints require ({segments}): a law passes with cart.{key} "
-                            f"{say(high, quantity, '.4g')} for {AXES[axis]}, the program gives "
-                            f"{say(current, quantity)}")
+                            f"admissible region the taught joints require ({segments}) than cart.{key} "
+                            f"{say(current, quantity)} for {AXES[axis]} allows ('cobotplan check' finds a value "
+                            "that plans)")

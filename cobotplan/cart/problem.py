@@ -22,6 +22,9 @@ from ..robot import Robot
 from .region import Region, assess, assess_ends, constraint_times, region
 from .spline import HermiteSpline, PlanarSpline
 
+#: The least cart speed [m/s] the corridor pads its samples for without a limit (:meth:`CartProblem.pad_speed`).
+PAD_SPEED_FLOOR = 0.05
+
 
 @dataclass(frozen=True, eq=False)
 class SegmentProblem:
@@ -91,10 +94,10 @@ class CartProblem:
         turns: Per segment, extra whole turns of joint 1 to realise instead of the taught
             ones (None: the taught ones); to explore alternatives for hints.
         loose: The corridor pads its samples for the cart's motion between them at its speed
-            limit; loose, at no more than a generous bound by the flange's speed. A limit far
-            above what the motion needs (25 m/s over a 0.02 s sample is half a metre) can pad
-            every law away; :func:`.solve` then plans loose, and the corridor's check between
-            samples widens the padding where the law moves faster after all.
+            limit (:meth:`pad_speed`); loose, at no more than a generous bound by the flange's
+            speed. A limit far above what the motion needs (25 m/s over a 0.02 s sample is half
+            a metre) can pad every law away; :func:`.solve` then plans loose, and the corridor's
+            check between samples widens the padding where the law moves faster after all.
     """
 
     robot: Robot
@@ -140,6 +143,28 @@ class CartProblem:
     def replace(self, **changes) -> CartProblem:
         """A copy with ``changes`` (e.g. ``keep=``, ``turns=``)."""
         return dataclasses.replace(self, **changes)
+
+    @cached_property
+    def flange_steps(self) -> tuple[tuple[float, float], ...]:
+        """Per segment, the flange's largest move relative to joint 1's axis between constraint
+        samples [m], and their spacing [s]."""
+        return tuple((float(np.max(np.hypot(np.diff(r.x_rel), np.diff(r.y_rel)), initial=0.0)),
+                      float(t[1] - t[0])) for r, t in zip(self.regions, self.grids))
+
+    def pad_speed(self, j: int, limit: float | None) -> float:
+        """The cart's speed [m/s] between segment ``j``'s samples that the corridor pads them for:
+        its ``limit``; with no limit (or, ``loose``, a higher one) a generous bound by the flange's,
+        its speed relative to the axis and at least :data:`PAD_SPEED_FLOOR`."""
+        step, dt = self.flange_steps[j]
+        bound = max(step / dt, PAD_SPEED_FLOOR)
+        if not limit:
+            return bound
+        return min(limit, bound) if self.loose else limit
+
+    @property
+    def loose_differs(self) -> bool:
+        """Whether planning ``loose`` pads any sample less (a speed limit above a segment's bound)."""
+        return any(v and v > self.pad_speed(j, None) for j in range(len(self.motions)) for v in self.velocity_limits)
 
     @cached_property
     def grids(self) -> tuple[np.ndarray, ...]:
