@@ -8,13 +8,14 @@ geometric tests and the path along which warnings are measured.
 from __future__ import annotations
 
 import math
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from .cart import planar
+from .cart import CartLaw, planar
 from .cart import solve as solve_cart
 from .cart.region import ABOVE, BELOW, Region, max_radius
 from .errors import InputError
@@ -97,8 +98,12 @@ def check_plan(plan: Plan, path: Path | None = None) -> ProgramCheck:
         raise ValueError(f"check needs a corridor plan at the planner's grid, got {plan.method}"
                          + (" at a rate" if plan.rate is not None else ""))
     program = plan.program
-    with shown_in(program.units):
-        segments = tuple(check_segment(plan, j) for j in range(len(plan.segments)))
+    laws = _LAWS.set({})
+    try:
+        with shown_in(program.units):
+            segments = tuple(check_segment(plan, j) for j in range(len(plan.segments)))
+    finally:
+        _LAWS.reset(laws)
     return ProgramCheck(Path(path if path is not None else program.path), program.display_name, True, (), segments,
                         tuple(map(str, program.warnings)), program.units)
 
@@ -350,9 +355,34 @@ HINT_BISECTIONS = 16
 HINT_MAX_FACTOR = 2.0**20
 
 
-def _passes(plan: Plan, j: int, problem) -> bool:
-    """Whether segment ``j`` of ``problem`` (a changed copy of the plan's) gets a corridor law."""
-    return not isinstance(solve_cart(problem, "corridor").segments[j], Finding)
+#: The corridor laws of the plan's problem with changes, that :func:`check_plan`'s hints have solved:
+#: the hints of a run's segments bisect the same problems, and each is solved once.
+_LAWS: ContextVar[dict | None] = ContextVar("cobotplan_check_laws", default=None)
+
+
+def _law(plan: Plan, **changes) -> CartLaw:
+    """The corridor law of the plan's problem with ``changes`` (``clearance=``, ``velocity_limits=`` ...)."""
+    problem = plan.problem
+    assert problem is not None
+    laws = _LAWS.get()
+    key = tuple(sorted(changes.items()))
+    if laws is not None and key in laws:
+        return laws[key]
+    law = solve_cart(problem.replace(**changes), "corridor")
+    if laws is not None:
+        laws[key] = law
+    return law
+
+
+def _passes(plan: Plan, j: int, **changes) -> bool:
+    """Whether segment ``j`` gets a corridor law once the plan's problem takes ``changes``, and every
+    other segment keeps its own (or, refused today, today's reason): a hint must not trade one
+    segment's refusal for another's."""
+    law = _law(plan, **changes)
+    for k, (seg, found) in enumerate(zip(plan.segments, law.segments)):
+        if isinstance(found, Finding) and (k == j or seg.reason != found.reason):
+            return False
+    return True
 
 
 def _least(plan: Plan, j: int, key: str, axis: int) -> float | None:
@@ -365,7 +395,7 @@ def _least(plan: Plan, j: int, key: str, axis: int) -> float | None:
     def passes(value: float) -> bool:
         limits = list(getattr(problem, key))
         limits[axis] = value
-        return _passes(plan, j, problem.replace(**{key: tuple(limits)}))
+        return _passes(plan, j, **{key: tuple(limits)})
 
     low = float(getattr(problem, key)[axis])
     high = low
@@ -455,19 +485,17 @@ def _shrink(plan: Plan, j: int, r_max: float) -> str:
     """The hint to shrink singularity.radius, below the largest radius [m] with which segment ``j``
     gets a corridor law: ``r_max`` (the geometry's bound) when the cart's limits allow it, else
     less (bisection); empty when none passes."""
-    problem = plan.problem
-    assert problem is not None
     margin = float(plan.program.singularity.margin)
 
     def passes(radius: float) -> bool:
-        return _passes(plan, j, problem.replace(clearance=radius + margin))
+        return _passes(plan, j, clearance=radius + margin)
 
     if r_max <= 0.0:
         return ""
     # "below r_max": the geometry's bound itself is where the clearance is only just kept
     largest = r_max if passes(r_max * (1.0 - 1e-6)) else None
     if largest is None:
-        smallest = solve_cart(problem.replace(clearance=SMALLEST_RADIUS * r_max + margin), "corridor").segments[j]
+        smallest = _law(plan, clearance=SMALLEST_RADIUS * r_max + margin).segments[j]
         if isinstance(smallest, Finding):
             return f"shrinking singularity.radius alone does not help (at any radius: {smallest.reason.value})"
         largest = boundary(passes, SMALLEST_RADIUS * r_max, r_max, HINT_BISECTIONS)
@@ -483,9 +511,9 @@ def _largest_band(plan: Plan, j: int, key: str) -> float | None:
     problem = plan.problem
     assert problem is not None
     low, high = 0.0, float(getattr(problem, key))
-    if not _passes(plan, j, problem.replace(**{key: 0.0})):
+    if not _passes(plan, j, **{key: 0.0}):
         return None
-    return boundary(lambda band: _passes(plan, j, problem.replace(**{key: band})), low, high, HINT_BISECTIONS)
+    return boundary(lambda band: _passes(plan, j, **{key: band}), low, high, HINT_BISECTIONS)
 
 
 def _least_duration(plan: Plan, j: int) -> float | None:

@@ -377,3 +377,21 @@ def test_quiet_check_prints_the_findings_alone(where):
     assert result.output.splitlines() == expected
     alone = runner.invoke(app, [*args, str(feasible)])
     assert alone.exit_code == 0 and alone.output == ""
+
+
+def test_a_hint_does_not_trade_one_segment_s_refusal_for_another_s():
+    """tight_y: every segment is refused on cart-limits. A y speed limit of 2327 mm/s gives segment 1 a law but
+    refuses segment 2 as a winding: it is no value to quote; an x limit of 399.7 mm/s plans them all."""
+    from cobotplan.cart import SegmentLaw
+    from cobotplan.check import _law, _passes
+    from cobotplan.findings import Reason
+    from cobotplan.plan import plan_program
+    from cobotplan.program import load_program
+
+    plan = plan_program(load_program(Path(__file__).resolve().parent / "data" / "two_axes" / "tight_y.yaml"))
+    assert [s.reason for s in plan.segments] == [Reason.CART_LIMITS] * 3
+    traded = _law(plan, velocity_limits=(0.3, 2.327))
+    assert isinstance(traded.segments[0], SegmentLaw) and traded.segments[1].reason == Reason.WINDING
+    assert not _passes(plan, 0, velocity_limits=(0.3, 2.327))
+    assert all(_passes(plan, j, velocity_limits=(0.3997, 0.2)) for j in range(3))
+    assert _law(plan, velocity_limits=(0.3997, 0.2)).ok
