@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 
 from .bounds import WAYPOINT_TOLERANCE
 from .errors import InputError, InputProblem
+from .findings import Reason
 from .plan import METHODS, Plan, plan_prepared, prepare
 from .program import Program
 
@@ -38,6 +39,8 @@ if TYPE_CHECKING:  # rich is imported where the table is made
 DEFAULT_METHODS = ("linear", "redundant", "variational", "corridor")
 
 _NAN = float("nan")
+#: Findings on the rows that say they break a limit: the cart's travel, its speed or acceleration, a joint's.
+LIMIT_REASONS = frozenset({Reason.RAIL, Reason.CART_LIMITS, Reason.JOINT_LIMITS})
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,8 @@ class MethodResult:
         cart_names: The cart's axes as the CSV names them: ``("cart",)`` or ``("cart_x", "cart_y")``.
         cart_speed_ratios: Per cart axis, its largest speed over its own limit [-] (NaN where the
             axis has no limit or a segment has no rows).
+        within_limits: Every segment has rows and none breaks the cart's travel, speed or
+            acceleration limits or a joint's limits (the planner's measurement of the rows).
     """
 
     method: str
@@ -78,6 +83,7 @@ class MethodResult:
     plan: Plan | None = field(default=None, repr=False, compare=False)
     cart_names: tuple[str, ...] = ("cart",)
     cart_speed_ratios: tuple[float, ...] = (_NAN,)
+    within_limits: bool = True
 
     def as_json(self) -> dict:
         """The JSON figures (NaN -> None); on two axes also ``cart_speed_ratios``, per axis name."""
@@ -87,6 +93,7 @@ class MethodResult:
             "avoids_singularity": bool(self.avoids_singularity),
             "max_waypoint_error": _json_float(self.max_waypoint_error),
             "reaches_taught": bool(self.reaches_taught),
+            "within_limits": bool(self.within_limits),
             "max_path_error": _json_float(self.max_path_error),
             "max_joint_speed_ratio": _json_float(self.max_joint_speed_ratio),
             "cart_travel": _json_float(self.cart_travel),
@@ -152,7 +159,7 @@ def measure_plan(plan: Plan, radius: float,
     found = [seg.measurement for seg in plan.segments]
     if not found or any(m is None or len(m.times) == 0 for m in found):
         return MethodResult(plan.method, _NAN, False, _NAN, False, _NAN, _NAN, _NAN, plan.seconds, False,
-                            _messages(plan), plan, names, (_NAN,) * len(names))
+                            _messages(plan), plan, names, (_NAN,) * len(names), within_limits=False)
     measured = [m for m in found if m is not None]  # all of them, as just checked
     ratios = [m.max_joint_speed_ratio for m in measured]
     axis_ratios = tuple(max(float(m.cart_speeds[a]) / limit for m in measured) if limit else _NAN
@@ -177,6 +184,7 @@ def measure_plan(plan: Plan, radius: float,
         plan=plan,
         cart_names=names,
         cart_speed_ratios=axis_ratios,
+        within_limits=not any(f.reason in LIMIT_REASONS for f in plan.findings),
     )
 
 
@@ -241,8 +249,8 @@ def compare_table(comparison: Comparison):
     planar = len(names) > 1
     columns: list[tuple[str, JustifyMethod]] = [
         ("method", "left"), (f"min clearance {units.length}", "right"), ("avoids r_C", "center"),
-        ("max waypoint err m|rad", "right"), ("reaches taught", "center"),
-        ("max path err mm", "right"), ("max joint speed / limit", "right")]
+        ("waypoint err m|rad", "right"), ("reaches taught", "center"), ("in limits", "center"),
+        ("path err mm", "right"), ("joint speed / limit", "right")]
     if planar:  # each axis against its own limit
         columns += [(f"{name} speed / limit", "right") for name in names]
     columns += [(f"cart travel {units.length}" if not planar else f"{','.join(names)} path {units.length}", "right"),
@@ -257,6 +265,7 @@ def compare_table(comparison: Comparison):
             "yes" if r.avoids_singularity else "NO",
             _fmt(r.max_waypoint_error, ".3g"),
             "yes" if r.reaches_taught else "NO",
+            "yes" if r.within_limits else "NO",
             _fmt(r.max_path_error * 1e3, ".3g"),
             _fmt(r.max_joint_speed_ratio, ".3g"),
             *per_axis,

@@ -11,6 +11,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,7 +24,7 @@ from cobotplan.errors import InputError
 from cobotplan.findings import Reason
 from cobotplan.program import load_program
 
-KEYS = {"method", "min_clearance", "avoids_singularity", "max_waypoint_error", "reaches_taught",
+KEYS = {"method", "min_clearance", "avoids_singularity", "max_waypoint_error", "reaches_taught", "within_limits",
         "max_path_error", "max_joint_speed_ratio", "cart_travel", "seconds"}
 
 
@@ -93,7 +94,8 @@ def test_json_has_exactly_the_documented_keys(paper):
     for m in doc["methods"]:
         assert set(m) == KEYS
         assert isinstance(m["avoids_singularity"], bool) and isinstance(m["reaches_taught"], bool)
-        for key in KEYS - {"method", "avoids_singularity", "reaches_taught"}:
+        assert isinstance(m["within_limits"], bool)
+        for key in KEYS - {"method", "avoids_singularity", "reaches_taught", "within_limits"}:
             assert isinstance(m[key], float)
     text = json.dumps(doc, allow_nan=False)
     assert json.loads(text) == doc
@@ -293,3 +295,23 @@ def test_a_taught_end_inside_is_refused_on_two_axes(tmp_path):
         assert not r.complete
         reasons = {f.reason for f in r.plan.findings}
         assert Reason.END_INSIDE in reasons and Reason.START_INSIDE in reasons
+
+
+def test_in_limits_is_false_for_a_method_whose_rows_break_the_cart_s_acceleration():
+    """hung_pitch_yaw: every verdict of variational but 'in limits' is good; its rows' own second differences
+    show the cart over cart.max_acceleration, and the corridor's keep it."""
+    path = Path(__file__).resolve().parent / "data" / "edge" / "hung_pitch_yaw.yaml"
+    result = compare_program(load_program(path), ("variational", "corridor"))
+    limit = load_program(path).cart.max_acceleration
+    for r in result.methods:
+        assert r.avoids_singularity and r.reaches_taught
+        # the whole program's rows, at rest before the first and after the last (the cart stands there)
+        t = np.concatenate([seg.motion.times[1 if j else 0:] for j, seg in enumerate(r.plan.segments)])
+        x = np.concatenate([seg.joints[1 if j else 0:, 0] for j, seg in enumerate(r.plan.segments)])
+        dt = t[1] - t[0]
+        t, x = np.concatenate(([t[0] - dt], t, [t[-1] + dt])), np.concatenate(([x[0]], x, [x[-1]]))
+        accel = np.diff(np.diff(x) / np.diff(t)) / (0.5 * (t[2:] - t[:-2]))
+        peak = float(np.abs(accel).max())
+        assert r.within_limits == (peak <= limit * (1 + 1e-3)), (r.method, peak)
+    assert not result.result("variational").within_limits and result.result("corridor").within_limits
+    assert "in limits" in "".join(c.header for c in compare_table(result).columns)
