@@ -124,8 +124,9 @@ class Deviation:
                 and (self.cart is None or self.cart <= bound.cart) and self.unkept_row < 0)
 
     def describe(self, units: Units = SI) -> str:
-        """The deviations, and the clearance kept in ``units``' length (the program's, in messages)."""
-        text = f"flange {self.flange * 1000:.4f} mm, joints {self.joint:.2e} rad"
+        """The deviations (the flange's and the cart's in mm, the joints' in ``units``' angle) and the
+        clearance kept in ``units``' length: the program's, in messages."""
+        text = f"flange {self.flange * 1000:.4f} mm, joints {units.number(self.joint, 'angle', '.2e')} {units.angle}"
         if self.cart is not None:
             text += f", cart {self.cart * 1000:.4f} mm"
         if self.clearance is not None:
