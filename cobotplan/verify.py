@@ -645,12 +645,14 @@ def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion
                 f"at t = {when:.3f} s, over {limit} = {say(amax, 'acceleration')}", when)
     if m.max_joint_speed_ratio > 1 + SPEED_SLACK:
         add(Reason.JOINT_LIMITS, f"{m.fastest_joint} moves at {m.max_joint_speed_ratio:.2f} times its speed limit")
-    outside = (arm < robot.lower - JOINT_LIMIT_SLACK) | (arm > robot.upper + JOINT_LIMIT_SLACK)
-    if np.any(outside):
-        k, j = np.argwhere(outside)[0]
-        add(Reason.JOINT_LIMITS, f"{robot.joint_names[j]} reaches {say(arm[k, j], 'angle', '.4f')} at "
-            f"t = {m.times[k]:.3f} s, outside its limits {say_span(robot.lower[j], robot.upper[j], 'angle', '.4f')}",
-            float(m.times[k]))
+    beyond = np.maximum(robot.lower - arm, arm - robot.upper)  # > 0 outside the limits [rad]
+    if np.any(beyond > JOINT_LIMIT_SLACK):
+        row, col = (int(i) for i in np.unravel_index(int(np.argmax(beyond)), beyond.shape))  # the farthest out
+        first = float(m.times[int(np.flatnonzero(beyond[:, col] > JOINT_LIMIT_SLACK)[0])])
+        add(Reason.JOINT_LIMITS, f"{robot.joint_names[col]} reaches {say(arm[row, col], 'angle', '.4f')} at "
+            f"t = {m.times[row]:.3f} s, outside its limits "
+            f"{say_span(robot.lower[col], robot.upper[col], 'angle', '.4f')}"
+            + (f" (from t = {first:.3f} s)" if first < m.times[row] else ""), first)
     for col, (band, joint, reason) in enumerate(((bounds.wrist, 4, Reason.WRIST), (bounds.elbow, 2, Reason.ELBOW))):
         if band > 0 and len(m.times):
             value = np.abs(np.sin(arm[:, joint]))

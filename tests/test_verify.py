@@ -210,3 +210,24 @@ def test_speeds_of_any_block_are_the_differences_of_the_rows():
             got = np.concatenate([verify._speeds(t, rows, first, a, min(a + size, len(t) - 1))
                                   for a in range(0, len(t) - 1, size)])
             np.testing.assert_array_equal(got, want)
+
+
+def test_a_joint_out_of_its_limits_is_quoted_at_its_farthest_and_from_when():
+    """joint1_beyond_a_turn: the finding quotes the row where joint 1 is farthest beyond its limit (read
+    from the rows here) and the first row out, and its time is when the joint leaves its limits."""
+    import re
+
+    from cobotplan.findings import Reason
+
+    plan = plan_program(load_program(Path(__file__).resolve().parent / "data" / "edge" / "joint1_beyond_a_turn.yaml"))
+    seg = plan.segments[0]
+    (finding,) = [f for f in seg.findings if f.reason == Reason.JOINT_LIMITS]
+    q1, t = seg.joints[:, 1], seg.motion.times
+    upper = plan.robot.upper[0]
+    k, first = int(np.argmax(q1)), int(np.flatnonzero(q1 > upper + 1e-9)[0])
+    assert 0 < first < k
+    found = re.fullmatch(r"shoulder_pan_joint reaches ([0-9.]+) rad at t = ([0-9.]+) s, outside its limits "
+                         r"\[-6.2832, 6.2832\] rad \(from t = ([0-9.]+) s\)", finding.message)
+    assert found, finding.message
+    assert float(found.group(1)) == round(float(q1[k]), 4) and float(found.group(2)) == round(float(t[k]), 3)
+    assert float(found.group(3)) == round(float(t[first]), 3) and finding.time == t[first]
