@@ -624,8 +624,8 @@ def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion
         k = int(np.argmin(m.clearance_between))
         t0, t1 = m.between_times[k], m.between_times[k + 1]
         add(Reason.SINGULAR, f"between the rows at t = {t0:.4f} and {t1:.4f} s the flange may come within "
-            f"{say(m.min_clearance_between, 'length', '.5f')} of joint 1's axis (needs more than "
-            f"{say(radius, 'length', '.4f')}); {finer}", float(t0))
+            f"{say(m.min_clearance_between, 'length', '.6f')} of joint 1's axis (needs more than "
+            f"{say(radius, 'length', '.6f')}); {finer}", float(t0))
     axes, arm = m.axes, m.rows[:, m.axes:]
     for i, ((lo, hi), vmax, amax) in enumerate(zip(bounds.travel, bounds.velocity_limits, bounds.acceleration_limits)):
         # one axis: "the cart", "the rail"; two: "cart_x", "its travel"
