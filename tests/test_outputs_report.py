@@ -153,6 +153,20 @@ def test_the_glance_names_robot_mount_rail_and_bands(paper):
     assert 'id="summary">every segment is feasible<' in text
 
 
+def test_the_glance_and_facts_of_a_program_in_mm_and_deg_are_in_mm_and_deg(tmp_path_factory):
+    """ur10e_tool_mm_deg: the values the program writes come back as it writes them (the tool 150 mm, the
+    rail [0, 1500] mm, the limits in mm/s and mm/s^2, r_C and its margin), and so do the segment's figures."""
+    out, _ = _report(tmp_path_factory, "ur10e_tool_mm_deg.yaml", code=0)
+    text = out.read_text()
+    assert "xyz [0, 0, 150] mm, rpy [0, 0, 0] deg" in text
+    assert "[0, 1500] mm along x; max velocity 250 mm/s, max acceleration 500 mm/s^2" in text
+    assert "r_C 200 mm, margin 10 mm (kept: 210 mm)" in text
+    plan = plan_program(load_program(PROGRAMS / "ur10e_tool_mm_deg.yaml"))
+    least = plan.segments[0].measurement.min_clearance
+    assert f"least clearance {least * 1000:.1f} mm at" in text
+    assert re.search(r"max r_C [0-9.]+ mm", text) and " m at t" not in text
+
+
 def test_an_infeasible_report_carries_checks_verdict_hints_and_opens_at_the_failure(crossing):
     out, output = crossing
     text = out.read_text()
@@ -221,8 +235,8 @@ def test_the_report_of_a_two_axis_plan_names_both_axes_and_replays_x_and_y(near,
     assert size <= PAPER_REPORT_LIMIT
     text = out.read_text(encoding="utf-8")
     rows = dict(re.findall(r"<tr><th>([^<]+)</th><td>([^<]*)</td></tr>", text))
-    assert rows["cart_x"] == "travel [0, 2] m along world x; max velocity 0.25 m/s, max acceleration 0.5 m/s²"
-    assert rows["cart_y"] == "travel [-0.5, 0.5] m along world y; max velocity 0.1 m/s, max acceleration 0.5 m/s²"
+    assert rows["cart_x"] == "travel [0, 2] m along world x; max velocity 0.25 m/s, max acceleration 0.5 m/s^2"
+    assert rows["cart_y"] == "travel [-0.5, 0.5] m along world y; max velocity 0.1 m/s, max acceleration 0.5 m/s^2"
     assert "rail" not in rows
     assert "The robot on its planar cart (cart_x and cart_y)" in text
     y = near.segments[0].joints[:, 1]

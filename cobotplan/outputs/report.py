@@ -24,6 +24,8 @@ import numpy as np
 
 from .. import __version__
 from ..plan import Plan, SegmentPlan
+from ..program.units import FEWER_DECIMALS, Quantity, Units
+from ..threshold import quote
 from ..verify import Bounds
 
 if TYPE_CHECKING:
@@ -125,8 +127,9 @@ def _num(value, spec: str = ".4g") -> str:
     return "-" if value is None or (isinstance(value, float) and not math.isfinite(value)) else format(value, spec)
 
 
-def _vec(values, spec: str = ".4g") -> str:
-    return "[" + ", ".join(format(float(v), spec) for v in values) + "]"
+def _vec(values, units: Units, quantity: Quantity, spec: str = ".4g") -> str:
+    """SI ``values`` as the program writes them, with their unit: ``'[0, 0, 150] mm'``."""
+    return "[" + ", ".join(units.number(float(v), quantity, spec) for v in values) + f"] {units.name(quantity)}"
 
 
 def _png(fig, alt: str) -> str:
@@ -138,28 +141,27 @@ def _png(fig, alt: str) -> str:
 
 def _glance(plan: Plan) -> str:
     program, robot = plan.program, plan.robot
-    spec, cart, sing = program.robot, program.cart, program.singularity
+    spec, cart, sing, units = program.robot, program.cart, program.singularity, program.units
     rows = [("robot", f"{robot.name} (flange {spec.flange}, {len(robot.joint_names)} joints)"),
-            ("mount", f"xyz {_vec(spec.mount.xyz)} m, rpy {_vec(spec.mount.rpy)} rad")]
+            ("mount", f"xyz {_vec(spec.mount.xyz, units, 'length')}, rpy {_vec(spec.mount.rpy, units, 'angle')}")]
     tcp = getattr(spec, "tcp", None)
     if tcp is not None:
-        rows.append(("tcp", f"xyz {_vec(tcp.xyz)} m, rpy {_vec(tcp.rpy)} rad"))
-    if len(robot.cart_names) == 1:
-        extra = [f"max velocity {cart.max_velocity} m/s" if cart.max_velocity else "no speed limit",
-                 f"max acceleration {cart.max_acceleration} m/s²" if cart.max_acceleration else "no acceleration limit"]
-        rows.append(("rail", f"{_vec(cart.limits)} m along x; {', '.join(extra)}"))
-    else:  # one row per axis, named as the CSV's columns
-        bounds = Bounds.of(program)
-        for name, axis, travel, v, a in zip(robot.cart_names, cart.axes, bounds.travel, bounds.velocity_limits,
-                                            bounds.acceleration_limits):
-            limits = [f"max velocity {v:g} m/s" if v else "no speed limit",
-                      f"max acceleration {a:g} m/s²" if a else "no acceleration limit"]
-            rows.append((name, f"travel {_vec(travel)} m along world {axis}; {', '.join(limits)}"))
-    bands = [f"r_C {sing.radius:g} m, margin {sing.margin:g} m (kept: {Bounds.of(program).clearance:g} m)"]
+        rows.append(("tcp", f"xyz {_vec(tcp.xyz, units, 'length')}, rpy {_vec(tcp.rpy, units, 'angle')}"))
+    bounds = Bounds.of(program)
+    for name, axis, travel, v, a in zip(robot.cart_names, cart.axes, bounds.travel, bounds.velocity_limits,
+                                        bounds.acceleration_limits):
+        limits = [f"max velocity {units.show(v, 'velocity')}" if v else "no speed limit",
+                  f"max acceleration {units.show(a, 'acceleration')}" if a else "no acceleration limit"]
+        if len(robot.cart_names) == 1:
+            rows.append(("rail", f"{_vec(travel, units, 'length')} along x; {', '.join(limits)}"))
+        else:  # one row per axis, named as the CSV's columns
+            rows.append((name, f"travel {_vec(travel, units, 'length')} along world {axis}; {', '.join(limits)}"))
+    bands = [f"r_C {units.show(sing.radius, 'length')}, margin {units.show(sing.margin, 'length')} "
+             f"(kept: {units.show(bounds.clearance, 'length')})"]
     for name in ("wrist", "elbow"):
         value = getattr(sing, name, None)
         if value:
-            bands.append(f"{name} {value:g} rad")
+            bands.append(f"{name} {units.show(value, 'angle')}")
     rows.append(("bands", "; ".join(bands)))
     rows.append(("planner", f"method {plan.method}, step {program.planner.step:.6g} s, "
                  f"{len(plan.segments)} segment{'s' if len(plan.segments) != 1 else ''}, "
@@ -224,18 +226,24 @@ def _segment_section(plan: Plan, view: SegmentView, replay_id: str) -> str:
         _png(segment_speed_figure(plan, seg, view.rows, view.failing), f"{seg.label}: joint speeds"),
     ]
     at = view.failing if view.failing is not None else m.t0
+    units = plan.program.units
     facts = [f"{m.t0:g} s &rarr; {m.t1:g} s", f"{len(m.times)} samples"]
     if seg.measurement is not None:
         mm = seg.measurement
-        facts += [f"least clearance {mm.min_clearance:.4f} m at t = {mm.min_clearance_time:.2f} s",
+        facts += [f"least clearance {units.number(mm.min_clearance, 'length', '.4f')} {units.length} at "
+                  f"t = {mm.min_clearance_time:.2f} s",
                   f"fastest joint {_e(mm.fastest_joint)} at {mm.max_joint_speed_ratio:.2f} of its limit"]
     if k > 1:  # where each cart axis goes
         for a, name in enumerate(plan.robot.cart_names):
             x = np.round(view.rows[:, a][np.isfinite(view.rows[:, a])], 6) + 0.0  # no -0 nor 1e-15 shown
-            facts.append(f"{name} {m.q_start[a]:.4g} &rarr; {m.q_end[a]:.4g} m"
-                         + (f" (within [{x.min():.4g}, {x.max():.4g}])" if len(x) else ""))
-    if view.check is not None:
-        facts.append(f"max r_C {view.check.max_radius:.4f} m")
+            facts.append(f"{name} {units.number(m.q_start[a], 'length', '.4g')} &rarr; "
+                         f"{units.number(m.q_end[a], 'length', '.4g')} {units.length}"
+                         + (f" (within [{units.number(x.min(), 'length', '.4g')}, "
+                            f"{units.number(x.max(), 'length', '.4g')}])" if len(x) else ""))
+    if view.check is not None:  # rounded down, as check's table shows it
+        radius = quote(units.from_si(view.check.max_radius, "length"), 4 - FEWER_DECIMALS.get(units.length, 0),
+                       up=False)
+        facts.append(f"max r_C {radius} {units.length}")
     shown = ('<p class="note">No usable cart law: the figures and the replay show the cart linear in time '
              "between its taught positions and the arm's inverse kinematics along it.</p>"
              if view.shown_only else "")
