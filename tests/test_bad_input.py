@@ -555,8 +555,15 @@ CASES = [
                  "inverted (rpy [pi, 0, yaw]) mounts are supported")),
     case("inverted-mount-written-short", "  model: ur10\n", "  model: ur10\n  mount:\n    rpy: [3.14159, 0.0, 0.0]\n",
          ("rpy", "robot.mount: joint 1's axis is tilted 0.000152 deg from world z; only upright (rpy [0, 0, yaw]) "
-                 "or inverted (rpy [pi, 0, yaw]) mounts are supported; write pi to full precision "
-                 "(3.141592653589793), or the mount's rpy in degrees (units: {angle: deg}, then 180)")),
+                 "or inverted (rpy [pi, 0, yaw]) mounts are supported (write the roll as pi to full precision "
+                 "(3.141592653589793))")),
+    case("upright-mount-nearly", "  model: ur10\n", "  model: ur10\n  mount:\n    rpy: [0.0, 0.0005, 0.0]\n",
+         ("rpy", "robot.mount: joint 1's axis is tilted 0.0286 deg from world z; only upright (rpy [0, 0, yaw]) "
+                 "or inverted (rpy [pi, 0, yaw]) mounts are supported (write the pitch as 0)")),
+    case_in(DEG_PROGRAM, "inverted-mount-nearly-in-degrees", "  model: ur10\n",
+            "  model: ur10\n  mount:\n    rpy: [180.001, 0.0, 0.0]\n",
+            ("rpy", "robot.mount: joint 1's axis is tilted 0.001 deg from world z; only upright (rpy [0, 0, yaw]) "
+                    "or inverted (rpy [pi, 0, yaw]) mounts are supported (write the roll as 180)")),
     # -- YAML ------------------------------------------------------------------------------
     case_in(edit("joints: [0.5, -1.235", "joints: &q [0.5, -1.235"), "anchor-and-alias",
             "joints: [0.52, -1.10, -1.7272, 0.7, -1.0, 1.5951, -0.0311]", "joints: *q",

@@ -27,8 +27,6 @@ from .dh import DH_MODELS, build_dh_model
 
 #: Largest tilt of the joint-1 axis from world z that still counts as vertical [rad].
 AXIS_TILT_TOLERANCE = 1e-6
-#: A tilt below this [rad] (0.06 deg) is an upright or inverted mount written short (3.14159 for pi).
-NEAR_TILT = 1e-3
 
 
 #: Rows from which :meth:`Robot.flange_poses_world` uses the closed-form FK of a UR arm (it agrees
@@ -181,12 +179,10 @@ class Robot:
         axis = self.axis_direction_world
         tilt = float(np.arccos(min(1.0, abs(axis[2]))))
         if tilt > AXIS_TILT_TOLERANCE:
-            fix = ("; write pi to full precision (3.141592653589793), or the mount's rpy in degrees "
-                   "(units: {angle: deg}, then 180)" if tilt < NEAR_TILT else "")
             raise RobotModelError(
                 "robot.mount",
                 f"joint 1's axis is tilted {np.degrees(tilt):.3g} deg from world z; "
-                f"only upright (rpy [0, 0, yaw]) or inverted (rpy [pi, 0, yaw]) mounts are supported{fix}",
+                "only upright (rpy [0, 0, yaw]) or inverted (rpy [pi, 0, yaw]) mounts are supported",
             )
 
     # -- description -----------------------------------------------------------------

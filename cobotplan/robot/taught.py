@@ -10,6 +10,7 @@ Values in messages are shown in the program's units.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 import numpy as np
@@ -167,5 +168,27 @@ def robot_for(program: Program):
                           base_dir=program.path.parent, tcp=tcp, axes=program.cart_axes_count)
     except RobotModelError as exc:
         loc = tuple(p for p in exc.field.split(".") if p)
-        raise InputError([program.source.problem(loc, exc.message)]) from None
+        hint = _mount_hint(program) if exc.field == "robot.mount" else ""
+        raise InputError([program.source.problem(loc, exc.message, hint)]) from None
+
+
+#: A roll or pitch this close [rad] (0.06 deg) to 0 or ±pi without being it is an upright or inverted mount
+#: written short (3.14159 for pi).
+WRITTEN_SHORT = 1e-3
+
+
+def _mount_hint(program: Program) -> str:
+    """How to write a mount's roll and pitch that miss 0 or ±pi by a little (in the program's angle
+    unit), or "" when they miss by more."""
+    units = program.units
+    fixes = []
+    for name, value in zip(("roll", "pitch"), program.robot.mount.rpy[:2]):
+        for exact in (0.0, math.pi, -math.pi):
+            if value != exact and abs(value - exact) < WRITTEN_SHORT:
+                if exact and units.angle == "rad":
+                    shown = f"{'-' if exact < 0 else ''}pi to full precision ({exact!r})"
+                else:
+                    shown = units.show(exact, "angle").split()[0]
+                fixes.append(f"write the {name} as {shown}")
+    return "; ".join(fixes)
 
