@@ -251,3 +251,23 @@ def test_a_generous_speed_limit_plans_as_no_limit_does_on_two_axes(tmp_path, max
 
 def yaml_list(text: str) -> list[float]:
     return [float(v) for v in text.strip("[]").split(",")]
+
+
+@pytest.mark.parametrize("name", ["paper_ur10_line", "ur10e_tool_mm_deg", "ur5_arc", "planar_ur5_costlier_way_round"])
+def test_a_program_that_has_a_law_at_once_keeps_it(name):
+    """The loose retry is only for programs the limits' padding refuses: one whose law the method finds at
+    once gets exactly that law (the rows of every program that planned before are unchanged)."""
+    from pathlib import Path
+
+    from cobotplan.cart import corridor, planar, solve
+    from cobotplan.plan import prepare, problem_for
+    from cobotplan.program import load_program
+
+    program = load_program(Path(__file__).resolve().parent.parent / "programs" / f"{name}.yaml")
+    robot, motions = prepare(program)
+    problem = problem_for(program, robot, motions)
+    direct = (planar if problem.axes > 1 else corridor).solve(problem)
+    law = solve(problem, "corridor")
+    assert direct.ok and law.ok
+    for a, b in zip(law.segments, direct.segments):
+        np.testing.assert_array_equal(a.positions, b.positions)

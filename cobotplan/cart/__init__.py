@@ -12,10 +12,14 @@ from __future__ import annotations
 import dataclasses
 from importlib import import_module
 
+from ..findings import Finding, Reason
 from .problem import CartLaw, CartProblem, Guess, SegmentLaw, SegmentProblem
 
 #: Module of each method (imported when first used: the variational law needs scipy.optimize).
 _MODULES = {"corridor": "corridor", "variational": "variational", "linear": "linear", "redundant": "redundant"}
+
+#: Findings at the taught waypoints themselves, which no padding of the samples changes.
+_UNPADDED = frozenset({Reason.START_INSIDE, Reason.END_INSIDE})
 
 __all__ = ["CartLaw", "CartProblem", "Guess", "SegmentLaw", "SegmentProblem", "solve"]
 
@@ -31,9 +35,13 @@ def solve(problem: CartProblem, method: str) -> CartLaw:
     name = "planar" if method == "corridor" and problem.axes > 1 else _MODULES[method]
     module = import_module(f".{name}", __name__)
     law = module.solve(problem)
-    if method == "corridor" and not problem.loose and not law.ok and problem.loose_differs:
-        # padded for speed limits far above the motion's, a feasible program can find no law
+    # padded for speed limits far above the motion's, a feasible program can find no law; the paper's
+    # verdicts (the taught ends, the crossing, the rail) do not depend on the padding
+    padded = any(isinstance(s, Finding) and s is not v and s.reason not in _UNPADDED
+                 for s, v in zip(law.segments, problem.verdicts))
+    if method == "corridor" and not problem.loose and padded and problem.loose_differs:
         loose = module.solve(problem.replace(loose=True))
         if loose.ok:
-            return dataclasses.replace(loose, seconds=law.seconds + loose.seconds)
+            return dataclasses.replace(loose, seconds=law.seconds + loose.seconds,
+                                       iterations=law.iterations + loose.iterations)
     return law

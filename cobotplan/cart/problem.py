@@ -24,6 +24,9 @@ from .spline import HermiteSpline, PlanarSpline
 
 #: The least cart speed [m/s] the corridor pads its samples for without a limit (:meth:`CartProblem.pad_speed`).
 PAD_SPEED_FLOOR = 0.05
+#: How much farther [m] a speed limit must let the cart move between two samples than the flange's bound
+#: before a refused program is planned again ``loose`` (a few mm pad the samples by micrometres).
+LOOSE_CHORD = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,8 +166,10 @@ class CartProblem:
 
     @property
     def loose_differs(self) -> bool:
-        """Whether planning ``loose`` pads any sample less (a speed limit above a segment's bound)."""
-        return any(v and v > self.pad_speed(j, None) for j in range(len(self.motions)) for v in self.velocity_limits)
+        """Whether planning ``loose`` pads a segment's samples for a cart that moves at least
+        :data:`LOOSE_CHORD` less between two of them (a speed limit far above the bound)."""
+        return any(v and (v - self.pad_speed(j, None)) * self.flange_steps[j][1] >= LOOSE_CHORD
+                   for j in range(len(self.motions)) for v in self.velocity_limits)
 
     @cached_property
     def grids(self) -> tuple[np.ndarray, ...]:
