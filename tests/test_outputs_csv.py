@@ -361,3 +361,16 @@ def test_row_times_too_close_for_12_digits_are_written_apart(last, chunk_rows):
         assert written == [export.NUMBER % t for t in times]
     else:
         assert export.NUMBER % times[2] == export.NUMBER % times[3]  # what the 12 digits would have written
+
+
+def test_the_cart_csv_beside_a_script_writes_close_times_apart_too():
+    """The cart CSV a URScript export writes (t + delay, the cart) takes the trajectory CSV's time digits."""
+    from cobotplan.outputs.urscript import cart_csv_text
+
+    times = np.array([0.0, 999_999.0, 1_999_998.0, 1_999_998.0 + 1e-6])
+    traj = Trajectory(times, np.tile(np.array([0.5, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]), (4, 1)), UR_JOINTS, (0, 1, 2, 3))
+    lines = cart_csv_text(traj, 0.1).splitlines()
+    assert lines[0] == "t,cart"
+    written = [line.split(",")[0] for line in lines[1:]]
+    assert len(set(written)) == 4
+    np.testing.assert_allclose(np.diff([float(t) for t in written]), np.diff(times), rtol=1e-6, atol=0)

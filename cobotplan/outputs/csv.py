@@ -234,6 +234,8 @@ def _format_g12(values: np.ndarray, seps: np.ndarray) -> bytes:
     return table.tobytes().translate(None, b"\0")
 
 
+#: Significant digits that write any double exactly.
+EXACT_DIGITS = 17
 #: Largest ratio of the latest time to the least row spacing that :data:`NUMBER` writes apart (with
 #: ten units of its last digit between rows); beyond it t gets more digits (:func:`time_digits`).
 TIME_SPAN_RATIO = 1e10
@@ -242,13 +244,23 @@ TIME_SPAN_RATIO = 1e10
 def time_digits(times: np.ndarray) -> int:
     """Significant digits that write every row time apart: 12 (:data:`NUMBER`) unless the rows are
     closer than ten units of the 12th digit of the latest time (a 1e-6 s step at t = 2e6 s), then
-    up to 17 (enough to write any float exactly)."""
+    up to :data:`EXACT_DIGITS`."""
     if len(times) < 2:
         return _DIGITS
     ratio = float(np.max(np.abs(times))) / float(np.min(np.diff(times)))
     if not ratio > TIME_SPAN_RATIO:
         return _DIGITS
-    return min(17, _DIGITS + math.ceil(math.log10(ratio / TIME_SPAN_RATIO)))
+    return min(EXACT_DIGITS, _DIGITS + math.ceil(math.log10(ratio / TIME_SPAN_RATIO)))
+
+
+def format_timed(times: np.ndarray, columns: np.ndarray, digits: int | None = None) -> str:
+    """CSV lines of ``times`` [s] then ``columns`` (N, k): t with ``digits`` significant digits
+    (default :func:`time_digits` of ``times``), the rest with :data:`NUMBER`."""
+    digits = time_digits(times) if digits is None else digits
+    if digits == _DIGITS:
+        return format_rows(np.column_stack([times, columns]))
+    rest = format_rows(columns).splitlines(keepends=True)
+    return "".join(f"{t + 0.0:.{digits}g},{line}" for t, line in zip(np.asarray(times).tolist(), rest))
 
 
 def _chunks(header: list[str], times: np.ndarray, joints: np.ndarray, rates: np.ndarray | None,
@@ -259,11 +271,7 @@ def _chunks(header: list[str], times: np.ndarray, joints: np.ndarray, rates: np.
         columns = [joints[a:a + chunk_rows]] + ([] if rates is None else [rates[a:a + chunk_rows]])
         if scale is not None:
             columns = [c * scale for c in columns]
-        if digits == _DIGITS:
-            yield format_rows(np.column_stack([times[a:a + chunk_rows], *columns]))
-            continue
-        rest = format_rows(np.column_stack(columns)).splitlines(keepends=True)
-        yield "".join(f"{t + 0.0:.{digits}g},{line}" for t, line in zip(times[a:a + chunk_rows].tolist(), rest))
+        yield format_timed(times[a:a + chunk_rows], np.column_stack(columns), digits)
 
 
 def csv_text(traj: Trajectory, velocities: bool | np.ndarray = False, units: str = "si") -> str:

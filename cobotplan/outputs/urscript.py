@@ -81,9 +81,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..plan import Trajectory
+from ..program.units import SI
 from ..robot import Robot
 from ..verify import Bounds
-from .csv import format_rows
+from .csv import format_timed
 from .decimate import DEFAULT_BOUND, Bound, BoundNotMet, Decimation, Deviation, Reference, decimate
 
 #: servoj's documented ranges (URScript manual): lookahead_time [s] and gain.
@@ -385,7 +386,7 @@ def _script(knots: ServoKnots, steps: int, calls: int, end: float, name: str, lo
         f"# {count} knots; servoj every {servo_t} s ({steps} controller period(s) of {_number(period)} s), "
         f"{calls} calls, {_number(end)} s; arm joints in rad, speeds in rad/s.",
         "# Between knots the loop sends the cubic Hermite of the knots' positions and velocities; it stays within",
-        f"# {dev.describe()} of the planned rows (forward kinematics at every row).",
+        f"# {dev.describe(SI)} of the planned rows (forward kinematics at every row).",
     ]
     if start_output is None:
         lines.append("# No start signal: start the cart drive at the first servoj by other means.")
@@ -466,4 +467,4 @@ def cart_csv_text(traj: Trajectory, delay_s: float = 0.0) -> str:
     check_cart_delay(delay_s)
     times = np.asarray(traj.times, dtype=float) + float(delay_s)
     cart = np.asarray(traj.joints)[:, :traj.axes]
-    return ",".join(["t", *traj.cart_names]) + "\n" + format_rows(np.column_stack([times, cart]))
+    return ",".join(["t", *traj.cart_names]) + "\n" + format_timed(times, cart)
