@@ -24,7 +24,7 @@ from .ik import base_targets, solve
 from .motion import SegmentMotion
 from .plan import Plan, plan_prepared, prepare
 from .program import load_program
-from .program.units import FEWER_DECIMALS, SI, Quantity, Units, shown_in
+from .program.units import SI, Quantity, Units, shown_in
 from .robot import Robot
 from .threshold import boundary, quote
 from .verify import branch_geometry, cart_columns
@@ -150,10 +150,9 @@ def _show(plan: Plan, value: float, quantity: Quantity, up: bool, digits: int = 
     """An SI value [m, rad, m/s, m/s^2] as the program writes it, with its unit, rounded toward the
     passing side (:func:`.threshold.quote`: ``up`` for an "at least")."""
     units = plan.program.units
-    name = units.name(quantity)
     if not significant:
-        digits = max(0, digits - FEWER_DECIMALS.get(name.split("/")[0], 0))
-    return f"{quote(units.from_si(value, quantity), digits, up, significant)} {name}"
+        digits = units.decimals(quantity, digits)
+    return f"{quote(units.from_si(value, quantity), digits, up, significant)} {units.name(quantity)}"
 
 
 def _span(plan: Plan, lo: float, hi: float) -> str:
@@ -165,9 +164,8 @@ def _span(plan: Plan, lo: float, hi: float) -> str:
 def _joints(plan: Plan, q: np.ndarray) -> str:
     """A waypoint's joints as the program writes them: the cart's axes in its length unit, the arm's in its angle."""
     units, axes = plan.program.units, plan.robot.axes
-    values = [units.from_si(float(v), "length" if i < axes else "angle") for i, v in enumerate(q)]
-    return "[" + ", ".join(f"{v:.{4 - FEWER_DECIMALS.get(units.name('length' if i < axes else 'angle'), 0)}f}"
-                           for i, v in enumerate(values)) + "]"
+    return "[" + ", ".join(units.number(float(v), "length" if i < axes else "angle", ".4f")
+                           for i, v in enumerate(q)) + "]"
 
 
 def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
@@ -309,7 +307,7 @@ def _planar_hints(plan: Plan, j: int, r_max: float) -> list[str]:
             out.append(f"re-teach waypoint '{name}' with the flange farther from joint 1's axis: no carriage position "
                        f"in {travel} clears it")
         else:
-            decimals = 4 - FEWER_DECIMALS.get(units.length, 0)
+            decimals = units.decimals("length", 4)
             x, y = (units.from_si(float(v), "length") for v in where)
             out.append(f"re-teach waypoint '{name}' with the carriage at ({x:.{decimals}f}, {y:.{decimals}f}) "
                        f"{units.length}, the nearest position in {travel} that keeps the flange "

@@ -563,6 +563,7 @@ def export(
                 raise UsageError("--rail-joint", str(exc), hint) from None
 
     result = _planned(out, program, method, rate=rate, velocities=True, outputs=targets, loaded=rail_joint_count)
+    from .program.units import shown_in
     from .verify import Bounds
 
     traj, robot = result.trajectory, result.robot
@@ -570,34 +571,35 @@ def export(
     rates = result.rate.velocities
     assert rates is not None
     script = trajectory = None
-    try:
-        if urscript is not None:
-            try:
-                script = ur.urscript_export(traj, rates, robot, 1.0 / rate,
-                                            ur.script_identifier(result.program.display_name),
-                                            servoj_t=servoj_t, lookahead_time=lookahead, gain=gain,
-                                            start_output=output_number, keep=keep)
-            except BoundNotMet as exc:
-                raise UsageError("--servoj-t", str(exc), "use a shorter servoj t, or a higher --rate") from None
-        if ros2 is not None or rosbag is not None:
-            names = rail_names or ros2_out.default_cart_joint_names(traj.axes)
-            example = ",".join(ros2_out.default_cart_joint_names(traj.axes))
-            if len(names) != traj.axes:
-                hint = (f"give one name, e.g. --rail-joint {example}" if traj.axes == 1 else
-                        f"give {traj.axes} names separated by commas, e.g. --rail-joint {example}")
-            else:
-                hint = ("give a joint name that differs from the arm's" if traj.axes == 1 else
-                        "give joint names that differ from each other and from the arm's")
-            try:
-                ros2_out.check_cart_joint_names(names, traj.axes, robot.joint_names)
-            except ValueError as exc:
-                raise UsageError("--rail-joint", str(exc), hint) from None
-            try:
-                trajectory = ros2_out.ros2_trajectory(traj, rates, robot, names, max_points, keep=keep)
-            except ros2_out.TooManyPoints as exc:
-                raise UsageError("--max-points", str(exc), f"use --max-points {exc.needed} or more") from None
-    except UsageError as err:
-        raise _usage_error(out, err) from None
+    with shown_in(result.program.units):  # the deviations an error quotes, in the program's units
+        try:
+            if urscript is not None:
+                try:
+                    script = ur.urscript_export(traj, rates, robot, 1.0 / rate,
+                                                ur.script_identifier(result.program.display_name),
+                                                servoj_t=servoj_t, lookahead_time=lookahead, gain=gain,
+                                                start_output=output_number, keep=keep)
+                except BoundNotMet as exc:
+                    raise UsageError("--servoj-t", str(exc), "use a shorter servoj t, or a higher --rate") from None
+            if ros2 is not None or rosbag is not None:
+                names = rail_names or ros2_out.default_cart_joint_names(traj.axes)
+                example = ",".join(ros2_out.default_cart_joint_names(traj.axes))
+                if len(names) != traj.axes:
+                    hint = (f"give one name, e.g. --rail-joint {example}" if traj.axes == 1 else
+                            f"give {traj.axes} names separated by commas, e.g. --rail-joint {example}")
+                else:
+                    hint = ("give a joint name that differs from the arm's" if traj.axes == 1 else
+                            "give joint names that differ from each other and from the arm's")
+                try:
+                    ros2_out.check_cart_joint_names(names, traj.axes, robot.joint_names)
+                except ValueError as exc:
+                    raise UsageError("--rail-joint", str(exc), hint) from None
+                try:
+                    trajectory = ros2_out.ros2_trajectory(traj, rates, robot, names, max_points, keep=keep)
+                except ros2_out.TooManyPoints as exc:
+                    raise UsageError("--max-points", str(exc), f"use --max-points {exc.needed} or more") from None
+        except UsageError as err:
+            raise _usage_error(out, err) from None
 
     def stage(staging) -> None:
         if script is not None:

@@ -645,7 +645,7 @@ def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion
                 f"at t = {when:.3f} s, over {limit} = {say(amax, 'acceleration')}", when)
     if m.max_joint_speed_ratio > 1 + SPEED_SLACK:
         add(Reason.JOINT_LIMITS, f"{m.fastest_joint} moves at {m.max_joint_speed_ratio:.2f} times its speed limit")
-    beyond = np.maximum(robot.lower - arm, arm - robot.upper)  # > 0 outside the limits [rad]
+    beyond = np.nan_to_num(np.maximum(robot.lower - arm, arm - robot.upper), nan=-np.inf)  # > 0: outside [rad]
     if np.any(beyond > JOINT_LIMIT_SLACK):
         row, col = (int(i) for i in np.unravel_index(int(np.argmax(beyond)), beyond.shape))  # the farthest out
         first = float(m.times[int(np.flatnonzero(beyond[:, col] > JOINT_LIMIT_SLACK)[0])])

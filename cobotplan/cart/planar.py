@@ -502,8 +502,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
         if np.any(c < box_c_lo - 1e-12) or np.any(c > box_c_hi + 1e-12):
             name = motion.start_name if k == 0 else motion.end_name
             return _segment_finding(motion, Reason.RAIL, f"waypoint '{name}' is taught at the carriage position "
-                                    f"{_xy(c)}, outside the travel {_box(x_lo, x_hi, y_lo, y_hi)}"
-                                    f"", float(times[k]))
+                                    f"{_xy(c)}, outside the travel {_box(x_lo, x_hi, y_lo, y_hi)}", float(times[k]))
     if robot.analytic is not None:  # a taught waypoint inside the wrist or elbow band
         for key, joint, reason in (("wrist", 4, Reason.WRIST), ("elbow", 2, Reason.ELBOW)):
             band = float(getattr(problem, key, 0.0) or 0.0)
@@ -522,8 +521,8 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
         k = int(covered[0])
         return _segment_finding(motion, Reason.RAIL, f"at t = {times[k]:.3f} s the singular region (radius "
                                 f"{say(problem.clearance, 'length', '.4f')} round the flange, at {_xy(centre[k])}) "
-                                f"covers every corner of the travel {_box(x_lo, x_hi, y_lo, y_hi)}"
-                                f": no carriage position is admissible", float(times[k]))
+                                f"covers every corner of the travel {_box(x_lo, x_hi, y_lo, y_hi)}: no carriage "
+                                "position is admissible", float(times[k]))
     # -- radii at the samples ------------------------------------------------------------
     dt = float(times[1] - times[0])
     step = float(np.max(np.linalg.norm(np.diff(centre, axis=0), axis=1), initial=0.0))
@@ -1349,5 +1348,5 @@ def _limits_finding(problem, run: list[int], data: _Run, velocity, acceleration)
     # need more still), so the finding names the limit and leaves its value to check's hints, which plan it
     return _segment_finding(motion, Reason.CART_LIMITS, f"the {AXES[axis]} axis needs more {kind} to keep to the "
                             f"admissible region the taught joints require ({segments}) than cart.{key} "
-                            f"{say(current, quantity)} for {AXES[axis]} allows ('cobotplan check' finds a value "
+                            f"{say(current, quantity)} for {AXES[axis]} allows ('cobotplan check' looks for a value "
                             "that plans)")

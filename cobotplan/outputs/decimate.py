@@ -48,7 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..program.units import SI, Units
+from ..program.units import Units, shown
 from ..robot import Robot
 from ..verify import Bounds
 
@@ -123,9 +123,11 @@ class Deviation:
         return (self.flange <= bound.flange and self.joint <= bound.joint
                 and (self.cart is None or self.cart <= bound.cart) and self.unkept_row < 0)
 
-    def describe(self, units: Units = SI) -> str:
+    def describe(self, units: Units | None = None) -> str:
         """The deviations (the flange's and the cart's in mm, the joints' in ``units``' angle) and the
-        clearance kept in ``units``' length: the program's, in messages."""
+        clearance kept in ``units``' length; by default the units messages show values in
+        (:func:`.program.units.shown`), SI in the files' own headers."""
+        units = shown() if units is None else units
         text = f"flange {self.flange * 1000:.4f} mm, joints {units.number(self.joint, 'angle', '.2e')} {units.angle}"
         if self.cart is not None:
             text += f", cart {self.cart * 1000:.4f} mm"

@@ -24,7 +24,7 @@ import numpy as np
 
 from .. import __version__
 from ..plan import Plan, SegmentPlan
-from ..program.units import FEWER_DECIMALS, Quantity, Units
+from ..program.units import Quantity, Units
 from ..threshold import quote
 from ..verify import Bounds
 
@@ -241,8 +241,7 @@ def _segment_section(plan: Plan, view: SegmentView, replay_id: str) -> str:
                          + (f" (within [{units.number(x.min(), 'length', '.4g')}, "
                             f"{units.number(x.max(), 'length', '.4g')}])" if len(x) else ""))
     if view.check is not None:  # rounded down, as check's table shows it
-        radius = quote(units.from_si(view.check.max_radius, "length"), 4 - FEWER_DECIMALS.get(units.length, 0),
-                       up=False)
+        radius = quote(units.from_si(view.check.max_radius, "length"), units.decimals("length", 4), up=False)
         facts.append(f"max r_C {radius} {units.length}")
     shown = ('<p class="note">No usable cart law: the figures and the replay show the cart linear in time '
              "between its taught positions and the arm's inverse kinematics along it.</p>"

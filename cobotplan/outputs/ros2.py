@@ -45,6 +45,7 @@ from typing import Literal
 import numpy as np
 
 from ..plan import Trajectory
+from ..program.units import SI
 from ..robot import Robot
 from ..verify import Bounds
 from .decimate import DEFAULT_BOUND, Bound, Decimation, Reference, decimate
@@ -275,7 +276,8 @@ def goal_yaml(tr: Ros2Trajectory) -> str:
         "#   ros2 action send_goal /CONTROLLER/follow_joint_trajectory control_msgs/action/FollowJointTrajectory "
         '"$(cat GOAL.yaml)"',
         f"# {tr.points} points; positions in m (cart) and rad (arm), their derivatives per s and s^2.",
-        f"# Under the controller's quintic they stay within {tr.decimation.deviation.describe()} of the planned rows.",
+        f"# Under the controller's quintic they stay within {tr.decimation.deviation.describe(SI)} of the planned "
+        "rows.",
         "trajectory:",
         "  joint_names: [" + ", ".join(tr.joint_names) + "]",
         "  points:",

@@ -8,7 +8,6 @@ from rich.markup import escape
 from rich.table import Table
 
 from ..plan import Plan
-from ..program.units import FEWER_DECIMALS
 from ..threshold import quote
 
 if TYPE_CHECKING:
@@ -69,7 +68,7 @@ def check_table(result) -> Table:
         notes = [*s.hints, *(f"warning: {w}" for w in s.warnings)]
         if s.detail and not s.feasible:
             notes.insert(0, s.detail)
-        radius = quote(units.from_si(s.max_radius, "length"), 4 - FEWER_DECIMALS.get(units.length, 0), up=False)
+        radius = quote(units.from_si(s.max_radius, "length"), units.decimals("length", 4), up=False)
         table.add_row(str(s.index), escape(f"{s.start} -> {s.end}"), "yes" if s.feasible else "NO",
                       s.reason or "-", radius, escape("\n".join(notes)) or "-")
     return table

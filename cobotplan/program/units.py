@@ -76,15 +76,19 @@ class Units(BaseModel):
             return value
         return value * PER_METRE[self.length]
 
+    def decimals(self, quantity: Quantity, si_decimals: int) -> int:
+        """Decimals of a written value of ``quantity`` with the resolution of ``si_decimals`` in SI
+        (4 in m is 1 in mm: :data:`FEWER_DECIMALS`)."""
+        return max(0, si_decimals - FEWER_DECIMALS.get(self.name(quantity).split("/")[0], 0))
+
     def spec(self, quantity: Quantity, spec: str) -> str:
         """The format spec for written values of ``quantity`` that matches ``spec`` for SI ones: a
-        fixed-point one (``.4f``) keeps its resolution, so it loses decimals in mm or deg
-        (:data:`FEWER_DECIMALS`); others (``g``, ``.3e``) stay as they are."""
+        fixed-point one (``.4f``) keeps its resolution (:meth:`decimals`); others (``g``, ``.3e``)
+        stay as they are."""
         fixed = re.fullmatch(r"([^.]*)\.(\d+)f", spec)
         if not fixed:
             return spec
-        fewer = FEWER_DECIMALS.get(self.name(quantity).split("/")[0], 0)
-        return f"{fixed[1]}.{max(0, int(fixed[2]) - fewer)}f"
+        return f"{fixed[1]}.{self.decimals(quantity, int(fixed[2]))}f"
 
     def number(self, value: float, quantity: Quantity, spec: str = "g") -> str:
         """An SI value in the written units, without its unit, formatted as :meth:`spec` says."""
