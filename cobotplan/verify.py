@@ -645,10 +645,14 @@ def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion
                 f"at t = {when:.3f} s, over {limit} = {say(amax, 'acceleration')}", when)
     if m.max_joint_speed_ratio > 1 + SPEED_SLACK:
         add(Reason.JOINT_LIMITS, f"{m.fastest_joint} moves at {m.max_joint_speed_ratio:.2f} times its speed limit")
-    beyond = np.nan_to_num(np.maximum(robot.lower - arm, arm - robot.upper), nan=-np.inf)  # > 0: outside [rad]
-    if np.any(beyond > JOINT_LIMIT_SLACK):
-        row, col = (int(i) for i in np.unravel_index(int(np.argmax(beyond)), beyond.shape))  # the farthest out
-        first = float(m.times[int(np.flatnonzero(beyond[:, col] > JOINT_LIMIT_SLACK)[0])])
+    outside = (arm < robot.lower - JOINT_LIMIT_SLACK) | (arm > robot.upper + JOINT_LIMIT_SLACK)  # NaN: inside
+    if np.any(outside):
+        # per joint out, how far [rad] its rows go beyond its limits (a column at a time: 10^6 rows stay lean)
+        far = {int(j): np.where(outside[:, j], np.maximum(robot.lower[j] - arm[:, j], arm[:, j] - robot.upper[j]),
+                                -np.inf) for j in np.flatnonzero(outside.any(axis=0))}
+        col = max(far, key=lambda j: float(far[j].max()))
+        row = int(np.argmax(far[col]))  # the farthest out
+        first = float(m.times[int(np.flatnonzero(outside[:, col])[0])])
         add(Reason.JOINT_LIMITS, f"{robot.joint_names[col]} reaches {say(arm[row, col], 'angle', '.4f')} at "
             f"t = {m.times[row]:.3f} s, outside its limits "
             f"{say_span(robot.lower[col], robot.upper[col], 'angle', '.4f')}"
