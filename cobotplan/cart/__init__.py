@@ -35,11 +35,12 @@ def solve(problem: CartProblem, method: str) -> CartLaw:
     name = "planar" if method == "corridor" and problem.axes > 1 else _MODULES[method]
     module = import_module(f".{name}", __name__)
     law = module.solve(problem)
+    if method != "corridor" or problem.loose or law.ok or not problem.loose_differs:
+        return law
     # padded for speed limits far above the motion's, a feasible program can find no law; the paper's
     # verdicts (the taught ends, the crossing, the rail) do not depend on the padding
-    padded = any(isinstance(s, Finding) and s is not v and s.reason not in _UNPADDED
-                 for s, v in zip(law.segments, problem.verdicts))
-    if method == "corridor" and not problem.loose and padded and problem.loose_differs:
+    if any(isinstance(s, Finding) and s is not v and s.reason not in _UNPADDED
+           for s, v in zip(law.segments, problem.verdicts)):
         loose = module.solve(problem.replace(loose=True))
         if loose.ok:
             return dataclasses.replace(loose, seconds=law.seconds + loose.seconds,
