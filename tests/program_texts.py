@@ -142,29 +142,32 @@ SI_DATA = {
 
 
 def in_units(data: dict, length: str, angle: str) -> dict:
-    """``data`` written in other units: every length and angle converted by hand, field by field."""
+    """``data`` written in other units: every length and angle converted by hand, field by field
+    (the keys ``data`` has; lists of per-axis values included; ``cart.axes`` cart values first)."""
     out = copy.deepcopy(data)
     mm = 1000.0 if length == "mm" else 1.0
+    axes = len(data.get("cart", {}).get("axes", ["x"]))
 
     def deg(values):
         return [math.degrees(v) for v in values] if angle == "deg" else list(values)
 
     def lengths(values):
-        return [v * mm for v in values]
+        return [lengths(v) for v in values] if isinstance(values, list) else values * mm
 
     out["units"] = {"length": length, "angle": angle}
     for key in ("mount", "tcp"):
-        if key not in data["robot"]:
-            continue
-        out["robot"][key] = {"xyz": lengths(data["robot"][key]["xyz"]), "rpy": deg(data["robot"][key]["rpy"])}
-    c = data["cart"]
-    out["cart"] = {"limits": lengths(c["limits"]), "max_velocity": c["max_velocity"] * mm,
-                   "max_acceleration": c["max_acceleration"] * mm}
-    s = data["singularity"]
-    out["singularity"] = {"radius": s["radius"] * mm, "margin": s["margin"] * mm,
-                          "wrist": deg([s["wrist"]])[0], "elbow": deg([s["elbow"]])[0]}
+        if key in data["robot"]:
+            part = data["robot"][key]
+            out["robot"][key] = {"xyz": lengths(list(part.get("xyz", [0.0] * 3))),
+                                 "rpy": deg(part.get("rpy", [0.0] * 3))}
+    for key in ("limits", "max_velocity", "max_acceleration"):
+        if data["cart"].get(key) is not None:
+            out["cart"][key] = lengths(data["cart"][key])
+    for key, convert in (("radius", lengths), ("margin", lengths), ("wrist", deg), ("elbow", deg)):
+        if key in data["singularity"]:
+            out["singularity"][key] = convert([data["singularity"][key]])[0]
     for wp, src in zip(out["waypoints"], data["waypoints"]):
-        wp["joints"] = lengths(src["joints"][:1]) + deg(src["joints"][1:])
+        wp["joints"] = lengths(src["joints"][:axes]) + deg(src["joints"][axes:])
         if "pose" in src:
             wp["pose"] = lengths(src["pose"][:3]) + deg(src["pose"][3:])
         if "via" in src:

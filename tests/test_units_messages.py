@@ -2,17 +2,18 @@
 hinted at with the words of its SI twin, every number in mm, mm/s, mm/s^2, deg or deg/s equal to the
 twin's converted (to the digits printed), and no SI unit left; its tables head their lengths in mm.
 
-The twin is written here by hand, field by field, and the comparison reads the printed words only."""
+The twin is written by hand, field by field (program_texts.in_units), and the comparison reads the printed words
+only."""
 
 from __future__ import annotations
 
-import copy
 import math
 import re
 from pathlib import Path
 
 import pytest
 import yaml
+from program_texts import in_units
 from typer.testing import CliRunner
 
 from cobotplan.check import check_file
@@ -20,39 +21,6 @@ from cobotplan.cli import app
 
 PROGRAMS = Path(__file__).resolve().parent.parent / "programs"
 runner = CliRunner()
-
-
-def to_mm_deg(data: dict) -> dict:
-    """``data`` (SI) written in mm and deg: every length times 1000, every angle in degrees."""
-    out = copy.deepcopy(data)
-    out["units"] = {"length": "mm", "angle": "deg"}
-    axes = len(data.get("cart", {}).get("axes", ["x"]))
-
-    def mm(v):
-        return [mm(x) for x in v] if isinstance(v, list) else v * 1000.0
-
-    robot = out["robot"]
-    for key in ("mount", "tcp"):
-        if key in robot:
-            robot[key] = {"xyz": mm(robot[key].get("xyz", [0, 0, 0])),
-                          "rpy": [math.degrees(a) for a in robot[key].get("rpy", [0, 0, 0])]}
-    for key in ("limits", "max_velocity", "max_acceleration"):
-        if out["cart"].get(key) is not None:
-            out["cart"][key] = mm(out["cart"][key])
-    s = out["singularity"]
-    for key in ("radius", "margin"):
-        if key in s:
-            s[key] = mm(s[key])
-    for key in ("wrist", "elbow"):
-        if key in s:
-            s[key] = math.degrees(s[key])
-    for wp in out["waypoints"]:
-        wp["joints"] = mm(wp["joints"][:axes]) + [math.degrees(a) for a in wp["joints"][axes:]]
-        if "pose" in wp:
-            wp["pose"] = mm(wp["pose"][:3]) + [math.degrees(a) for a in wp["pose"][3:]]
-        if "via" in wp:
-            wp["via"] = mm(wp["via"])
-    return out
 
 
 def edited(name: str, change=None) -> dict:
@@ -173,7 +141,7 @@ def test_messages_in_mm_and_deg_are_the_si_twin_s(tmp_path, case):
     data = CASES[case]
     si, written = tmp_path / "si.yaml", tmp_path / "written.yaml"
     si.write_text(yaml.safe_dump(data))
-    written.write_text(yaml.safe_dump(to_mm_deg(data)))
+    written.write_text(yaml.safe_dump(in_units(data, "mm", "deg")))
     a, b = _messages(si), _messages(written)
     assert any(a), f"{case}: no message to compare"
     assert len(a) == len(b)
@@ -195,7 +163,7 @@ def test_the_comparison_can_fail():
 
 def test_tables_head_lengths_in_the_program_s_unit(tmp_path):
     written = tmp_path / "written.yaml"
-    written.write_text(yaml.safe_dump(to_mm_deg(edited("paper_ur10_line.yaml"))))
+    written.write_text(yaml.safe_dump(in_units(edited("paper_ur10_line.yaml"), "mm", "deg")))
     plan = runner.invoke(app, ["plan", str(written), "-o", str(tmp_path / "w.csv")], terminal_width=250)
     assert plan.exit_code == 0, plan.output
     row = next(line for line in plan.output.splitlines() if "P1 -> P2" in line)

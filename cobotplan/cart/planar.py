@@ -524,8 +524,7 @@ def _geometry(problem, j: int, extra: float, extra_wrist: float, extra_outer: fl
                                 f"covers every corner of the travel {_box(x_lo, x_hi, y_lo, y_hi)}: no carriage "
                                 "position is admissible", float(times[k]))
     # -- radii at the samples ------------------------------------------------------------
-    dt = float(times[1] - times[0])
-    step = float(np.max(np.linalg.norm(np.diff(centre, axis=0), axis=1), initial=0.0))
+    step, dt = problem.flange_steps[j]
     (vx, vy), _ = _limits(problem)
     speed = math.hypot(problem.pad_speed(j, vx), problem.pad_speed(j, vy))
     radius = np.full(len(times), planning_radius(step, keep, speed, dt) + extra)

@@ -24,7 +24,6 @@ import numpy as np
 
 from .. import __version__
 from ..plan import Plan, SegmentPlan
-from ..program.units import Quantity, Units
 from ..threshold import quote
 from ..verify import Bounds
 
@@ -127,11 +126,6 @@ def _num(value, spec: str = ".4g") -> str:
     return "-" if value is None or (isinstance(value, float) and not math.isfinite(value)) else format(value, spec)
 
 
-def _vec(values, units: Units, quantity: Quantity, spec: str = ".4g") -> str:
-    """SI ``values`` as the program writes them, with their unit: ``'[0, 0, 150] mm'``."""
-    return "[" + ", ".join(units.number(float(v), quantity, spec) for v in values) + f"] {units.name(quantity)}"
-
-
 def _png(fig, alt: str) -> str:
     from .plots import png_bytes
 
@@ -139,23 +133,29 @@ def _png(fig, alt: str) -> str:
     return f'<img class="figure" alt="{_e(alt)}" src="data:image/png;base64,{data}">'
 
 
+def _placement(units, part) -> str:
+    """A mount or TCP (xyz, rpy) as the program writes it: ``'xyz [0, 0, 150] mm, rpy [0, 0, 0] deg'``."""
+    return f"xyz {units.show_list(part.xyz, 'length', '.4g')}, rpy {units.show_list(part.rpy, 'angle', '.4g')}"
+
+
 def _glance(plan: Plan) -> str:
     program, robot = plan.program, plan.robot
     spec, cart, sing, units = program.robot, program.cart, program.singularity, program.units
     rows = [("robot", f"{robot.name} (flange {spec.flange}, {len(robot.joint_names)} joints)"),
-            ("mount", f"xyz {_vec(spec.mount.xyz, units, 'length')}, rpy {_vec(spec.mount.rpy, units, 'angle')}")]
+            ("mount", _placement(units, spec.mount))]
     tcp = getattr(spec, "tcp", None)
     if tcp is not None:
-        rows.append(("tcp", f"xyz {_vec(tcp.xyz, units, 'length')}, rpy {_vec(tcp.rpy, units, 'angle')}"))
+        rows.append(("tcp", _placement(units, tcp)))
     bounds = Bounds.of(program)
     for name, axis, travel, v, a in zip(robot.cart_names, cart.axes, bounds.travel, bounds.velocity_limits,
                                         bounds.acceleration_limits):
         limits = [f"max velocity {units.show(v, 'velocity')}" if v else "no speed limit",
                   f"max acceleration {units.show(a, 'acceleration')}" if a else "no acceleration limit"]
         if len(robot.cart_names) == 1:
-            rows.append(("rail", f"{_vec(travel, units, 'length')} along x; {', '.join(limits)}"))
+            rows.append(("rail", f"{units.show_list(travel, 'length', '.4g')} along x; {', '.join(limits)}"))
         else:  # one row per axis, named as the CSV's columns
-            rows.append((name, f"travel {_vec(travel, units, 'length')} along world {axis}; {', '.join(limits)}"))
+            rows.append((name, f"travel {units.show_list(travel, 'length', '.4g')} along world {axis}; "
+                         f"{', '.join(limits)}"))
     bands = [f"r_C {units.show(sing.radius, 'length')}, margin {units.show(sing.margin, 'length')} "
              f"(kept: {units.show(bounds.clearance, 'length')})"]
     for name in ("wrist", "elbow"):

@@ -98,9 +98,9 @@ class Units(BaseModel):
         """An SI value as the user writes it, with its unit: ``'500 mm'``, ``'90 deg'``."""
         return f"{self.from_si(value, quantity):g} {self.name(quantity)}"
 
-    def show_list(self, values: Sequence[float], quantity: Quantity) -> str:
-        """SI values as the user writes them: ``'[0, 1500] mm'``."""
-        return "[" + ", ".join(f"{self.from_si(v, quantity):g}" for v in values) + f"] {self.name(quantity)}"
+    def show_list(self, values: Sequence[float], quantity: Quantity, spec: str = "g") -> str:
+        """SI values as the user writes them (:meth:`number`): ``'[0, 1500] mm'``."""
+        return "[" + ", ".join(self.number(v, quantity, spec) for v in values) + f"] {self.name(quantity)}"
 
 
 #: SI: what a program without ``units`` is written in.
@@ -133,8 +133,7 @@ def say(value: float, quantity: Quantity, spec: str = "g") -> str:
 
 def say_span(low: float, high: float, quantity: Quantity = "length", spec: str = "g") -> str:
     """A range of SI values as the program writes it: ``'[0, 1500] mm'``."""
-    units = _SHOWN.get()
-    return f"[{units.number(low, quantity, spec)}, {units.number(high, quantity, spec)}] {units.name(quantity)}"
+    return _SHOWN.get().show_list((low, high), quantity, spec)
 
 
 def say_xy(xy: Sequence[float], spec: str = ".4f") -> str:
