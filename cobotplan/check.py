@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from contextvars import ContextVar
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -98,6 +98,10 @@ def check_plan(plan: Plan, path: Path | None = None) -> ProgramCheck:
         raise ValueError(f"check needs a corridor plan at the planner's grid, got {plan.method}"
                          + (" at a rate" if plan.rate is not None else ""))
     program = plan.program
+    if plan.problem is not None and plan.problem.rows is not None:
+        # the hints ask what the cart stage admits with a change: the joint-speed rows, built round today's
+        # law, would hold every trial near it (a plan with the change builds its own)
+        plan = replace(plan, problem=plan.problem.replace(rows=None))
     laws = _LAWS.set({})
     try:
         with shown_in(program.units):

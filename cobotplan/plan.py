@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .bounds import WAYPOINT_TOLERANCE
-from .cart import CartProblem, Guess, SegmentLaw, SegmentProblem, solve
+from .bounds import SPEED_SLACK, WAYPOINT_TOLERANCE
+from .cart import CartProblem, Guess, LawRows, SegmentLaw, SegmentProblem, solve
 from .errors import InputError, InputProblem
 from .findings import Finding, Reason, first_reason
 from .ik import BaseTargets, IKResult, base_targets, joint_rates
@@ -29,11 +29,16 @@ from .motion import DegenerateArc, SegmentMotion, reversed_half_turn, segment_mo
 from .program import METHODS, Program
 from .program.units import say, shown_in
 from .robot import Robot, check_against_robot, robot_for
+from .speeds import MAX_TRUST_RADIUS, SPEED_MARGIN, TRUST_RADIUS, aimed, joint_speed_rows
 from .verify import Bounds, Measurement, findings, measure
 
 DEFAULT_METHOD = METHODS[0]
 #: Times the corridor is planned again with more clearance when a joint is too fast.
 SPEED_RETRIES = 3
+#: Rounds of the law planned again with rows on the joints' speeds (:func:`_keep_joint_speeds`).
+SPEED_ROUNDS = 8
+#: The least share of a joint's overshoot a round of :func:`_keep_joint_speeds` asks it to shed.
+LEAST_REACH = 0.2
 #: A waypoint time t with |t * rate - k| within this (times max(1, k)) of an integer k
 #: counts as the grid time k / rate (the planner's rule for duration / step ratios).
 GRID_TOLERANCE = 1e-9
@@ -166,7 +171,8 @@ class Plan:
             every segment is ok (and the rows at the rate pass).
         seconds: Wall time of planning [s] (excluding model loading).
         rate: The rows at a controller rate, when one was asked for and every segment is ok.
-        problem: The cart-law problem as it was last solved (with any widened clearance).
+        problem: The cart-law problem of the segments' laws (with any widened clearance and the
+            rows on the joints' speeds they were planned with).
         warnings: (segment, message): what the rows do that the program asks for but a
             controller may not like: a joint speed that jumps where the taught timing makes
             the flange's speed jump (given to the segment that starts at the waypoint; the
@@ -306,6 +312,26 @@ def _segment_rows(program: Program, robot: Robot, problem: CartProblem, law, j: 
     return SegmentPlan(motion, segment, found, ik, joints, m, tuple(findings_), time.perf_counter() - started)
 
 
+def _planned(program: Program, robot: Robot, problem: CartProblem, method: str, steps: _Steps) -> list[SegmentPlan]:
+    """The cart law of every segment, then the IK and measurements of each segment's rows."""
+    started = time.perf_counter()
+    law = solve(problem, method)
+    steps("segment 1: inverse kinematics")
+    segments, previous = [], None
+    for j, motion in enumerate(problem.motions):
+        seg = _segment_rows(program, robot, problem, law, j, previous, started, steps)
+        segments.append(seg)
+        previous = (float(motion.times[-2]), seg.joints[-2]) if seg.joints is not None and len(motion.times) > 1 \
+            else None
+    return segments
+
+
+def _too_fast(seg: SegmentPlan) -> bool:
+    """Whether the segment is refused with a joint faster than its limit."""
+    return (seg.reason == Reason.JOINT_LIMITS and seg.measurement is not None
+            and seg.measurement.max_joint_speed_ratio > 1.0 + SPEED_SLACK)
+
+
 def _plan_all(program: Program, robot: Robot, problem: CartProblem, method: str, steps: _Steps
               ) -> tuple[list[SegmentPlan], CartProblem]:
     """The cart law of every segment, then the IK and measurements of each segment's rows.
@@ -313,22 +339,16 @@ def _plan_all(program: Program, robot: Robot, problem: CartProblem, method: str,
     The corridor keeps the least clearance the limits allow. Near joint 1's axis the arm's
     joints turn at about (the flange's tangential speed) / (its distance), so where a joint
     would exceed its speed limit, the law is planned again with that segment's clearance
-    scaled by the overshoot (a few times at most).
+    scaled by the overshoot (a few times at most). Where a joint is still too fast, the law
+    keeps rows on the joints' speeds (:func:`_keep_joint_speeds`).
     """
     keep: list[float | None] = [None] * len(problem.motions)
     widened: dict[int, float | None] = {}  # segment -> its keep before the last widening
     frozen: set[int] = set()  # segments a wider berth did not help: they keep their joint-limits finding
     segments: list[SegmentPlan] = []
-    for _ in range(2 * SPEED_RETRIES + 1 if method == "corridor" else 1):
-        started = time.perf_counter()
-        law = solve(problem, method)
-        steps("segment 1: inverse kinematics")
-        segments, previous = [], None
-        for j, motion in enumerate(problem.motions):
-            seg = _segment_rows(program, robot, problem, law, j, previous, started, steps)
-            segments.append(seg)
-            previous = (float(motion.times[-2]), seg.joints[-2]) if seg.joints is not None and len(motion.times) > 1 \
-                else None
+    rounds = 2 * SPEED_RETRIES + 1 if method == "corridor" else 1
+    for round_ in range(rounds):
+        segments = _planned(program, robot, problem, method, steps)
         changed = False
         for j, seg in enumerate(segments):
             ratio = seg.measurement.max_joint_speed_ratio if seg.measurement is not None else 0.0
@@ -336,7 +356,8 @@ def _plan_all(program: Program, robot: Robot, problem: CartProblem, method: str,
                 keep[j] = widened.pop(j)
                 frozen.add(j)
                 changed = True
-            elif seg.reason == Reason.JOINT_LIMITS and ratio > 1.0 and j not in frozen:
+            elif seg.reason == Reason.JOINT_LIMITS and ratio > 1.0 and j not in frozen and round_ < rounds - 2:
+                # (not in the last two rounds, which are left to plan a widening that lost its law back)
                 widened[j] = keep[j]
                 keep[j] = problem.segment(j).keep_radius * min(1.1 * ratio, 2.0)
                 changed = True
@@ -344,7 +365,67 @@ def _plan_all(program: Program, robot: Robot, problem: CartProblem, method: str,
             break
         problem = problem.replace(keep=tuple(keep))
         steps.restart()
+    if method == "corridor" and any(map(_too_fast, segments)):
+        return _keep_joint_speeds(program, robot, problem, segments, steps)
     return segments, problem
+
+
+def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, segments: list[SegmentPlan],
+                       steps: _Steps) -> tuple[list[SegmentPlan], CartProblem]:
+    """Plan again where joints are too fast, the law keeping rows on their speeds (:mod:`.speeds`)
+    built around the best plan so far, for at most :data:`SPEED_ROUNDS` rounds.
+
+    A round's rows ask every joint over its limit to shed a share ``reach`` of its overshoot, all of it
+    at first, within ``trust`` [m] of the law they are built around. Where that leaves a segment with
+    no law, or makes the cart pass a waypoint where the plan before rested, the round asked too much:
+    the share is halved for good, and below :data:`LEAST_REACH` the rounds end. A round that does not
+    improve on the best halves the trust radius; one that sheds what it asked doubles it (up to
+    :data:`.speeds.MAX_TRUST_RADIUS`). The plan kept is the best: fewer segments refused, fewer
+    refused for other reasons than a joint's speed, less overshoot. A heuristic: a refusal that
+    remains says this law did not get the joints within their limits, not that none could.
+    """
+    def score(segs: list[SegmentPlan]) -> tuple[int, int, float]:
+        fast = [s.measurement.max_joint_speed_ratio for s in segs if _too_fast(s) and s.measurement is not None]
+        refused = sum(not s.ok for s in segs)
+        return refused, refused - len(fast), sum(fast)
+
+    def passing(segs: list[SegmentPlan]) -> set[int]:
+        return {k for k, _ in passing_rests(program, segs)}
+
+    best, best_problem = segments, problem
+    rests = passing(segments)
+    rows: list[LawRows | None] = list(problem.rows or (None,) * len(segments))
+    reach, trust = 1.0, TRUST_RADIUS
+    for _ in range(SPEED_ROUNDS):
+        trial_rows = list(rows)
+        asked = {}
+        for j, seg in enumerate(best):
+            if (_too_fast(seg) or rows[j] is not None) and seg.cart is not None and seg.joints is not None \
+                    and np.all(np.isfinite(seg.joints)):
+                axes = seg.motion.axes
+                trial_rows[j] = joint_speed_rows(robot, seg.motion, seg.joints[:, axes:], seg.joints[:, :axes],
+                                                 reach, trust)
+                if seg.measurement is not None:
+                    asked[j] = aimed(seg.measurement.max_joint_speed_ratio, reach)
+        trial = problem.replace(rows=tuple(trial_rows))
+        steps.restart()
+        planned = _planned(program, robot, trial, "corridor", steps)
+        if any(s.cart is not None and p.cart is None for s, p in zip(best, planned)) or passing(planned) - rests:
+            reach /= 2  # asked too much at once
+            if reach < LEAST_REACH:
+                break
+            continue
+        if score(planned) < score(best):
+            measured = {j: planned[j].measurement for j in asked}
+            shed = all(m is not None and m.max_joint_speed_ratio <= asked[j] + SPEED_MARGIN
+                       for j, m in measured.items())
+            best, best_problem, rows = planned, trial, trial_rows
+            trust = min(2.0 * trust, MAX_TRUST_RADIUS) if shed else trust
+        else:
+            trust /= 2
+        if all(s.ok for s in best):
+            break
+    return best, best_problem
 
 
 def plan_segment(program: Program, robot: Robot, motion: SegmentMotion, method: str,

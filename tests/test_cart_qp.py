@@ -253,3 +253,19 @@ def test_banded_qp_reports_an_infeasible_problem(screen):
     res = solve(qp, np.zeros(n1), screen=screen)
     assert not res.converged or res.max_violation > 1e-6
     assert _violation(qp, res.x) > 1e-6
+
+
+@pytest.mark.parametrize("screen", (None, 0.05))
+def test_an_infeasible_qp_stops_once_its_duals_diverge(screen, monkeypatch):
+    """The infeasible problem above: the solver gives up within a few dozen iterations, once s·z has
+    grown past DIVERGED; without that test it runs to its iteration cap (150 per solve)."""
+    import cobotplan.cart.qp as qp_module
+
+    n1 = 25
+    lo, hi = np.full(n1, -np.inf), np.full(n1, np.inf)
+    lo[10:15] = 2.0
+    qp = Spec(1.0, 1.0, lo, hi, np.full(n1 - 1, 0.1), None, np.array([0, n1 - 1]), np.zeros(n1))
+    res = solve(qp, np.zeros(n1), screen=screen, max_iterations=150)
+    assert not res.converged and res.max_violation > 0.5 and res.iterations < 40
+    monkeypatch.setattr(qp_module, "DIVERGED", np.inf)
+    assert solve(qp, np.zeros(n1), screen=screen, max_iterations=150).iterations >= 150

@@ -65,10 +65,11 @@ def test_csv_is_deterministic(paper_program, tmp_path):
     assert a.read_bytes() == b.read_bytes()
 
 
-def test_wider_berth_keeps_joint_speeds_within_limits(tmp_path):
+def test_wider_berth_keeps_joint_speeds_within_limits(tmp_path, monkeypatch):
     """ur5_fast_pass: at the least clearance shoulder_pan would be too fast; the plan keeps
-    every joint within its speed limit (checked on the CSV) by passing farther away."""
-    from cobotplan.plan import plan_segment, prepare
+    every joint within its speed limit (checked on the CSV) by passing farther away. Without the
+    wider berth, rows on the joints' speeds keep them within too; without either it is refused."""
+    from cobotplan.plan import plan_program, plan_segment, prepare
     from cobotplan.program import load_program
 
     path = PROGRAMS / "ur5_fast_pass.yaml"
@@ -80,12 +81,12 @@ def test_wider_berth_keeps_joint_speeds_within_limits(tmp_path):
     robot, motions = prepare(program)
     import cobotplan.plan as plan_module
 
-    narrow = plan_module.SPEED_RETRIES
-    try:
-        plan_module.SPEED_RETRIES = 0
-        tight = plan_segment(program, robot, motions[0], "corridor")
-    finally:
-        plan_module.SPEED_RETRIES = narrow
+    monkeypatch.setattr(plan_module, "SPEED_RETRIES", 0)
+    rows_only = plan_program(program)
+    assert rows_only.ok and rows_only.segments[0].measurement.max_joint_speed_ratio <= 1.0
+    assert rows_only.problem.keep is None and rows_only.problem.rows[0] is not None  # no wider berth: rows
+    monkeypatch.setattr(plan_module, "SPEED_ROUNDS", 0)
+    tight = plan_segment(program, robot, motions[0], "corridor")
     assert tight.reason.value == "joint-limits" and tight.measurement.max_joint_speed_ratio > 1.0
 
 

@@ -13,7 +13,7 @@ import dataclasses
 from importlib import import_module
 
 from ..findings import Finding, Reason
-from .problem import CartLaw, CartProblem, Guess, SegmentLaw, SegmentProblem
+from .problem import CartLaw, CartProblem, Guess, LawRows, SegmentLaw, SegmentProblem
 
 #: Module of each method (imported when first used: the variational law needs scipy.optimize).
 _MODULES = {"corridor": "corridor", "variational": "variational", "linear": "linear", "redundant": "redundant"}
@@ -21,7 +21,7 @@ _MODULES = {"corridor": "corridor", "variational": "variational", "linear": "lin
 #: Findings at the taught waypoints themselves, which no padding of the samples changes.
 _UNPADDED = frozenset({Reason.START_INSIDE, Reason.END_INSIDE})
 
-__all__ = ["CartLaw", "CartProblem", "Guess", "SegmentLaw", "SegmentProblem", "solve"]
+__all__ = ["CartLaw", "CartProblem", "Guess", "LawRows", "SegmentLaw", "SegmentProblem", "solve"]
 
 
 def solve(problem: CartProblem, method: str) -> CartLaw:

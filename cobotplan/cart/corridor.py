@@ -14,7 +14,9 @@ waypoint where the flange rests on both sides of it, and at the program's ends w
 an acceleration limit (it stands still before and after). Where the limits admit no law
 that rests at such an interior waypoint, the cart passes it moving (the arm holds the
 flange still; the plan warns of it): a program is refused for the cart's limits only when
-no law of the whole program, resting only where it must, exists.
+no law of the whole program, resting only where it must, exists. The problem may carry further
+rows per segment (:class:`.problem.LawRows`: the arm's joint speeds, from :mod:`cobotplan.speeds`),
+which the law keeps too.
 
 Between constraint samples the law is checked by :func:`.region.clearance_between`; where
 the flange would come too close the rows keep more clearance and the law is solved again.
@@ -37,7 +39,7 @@ from .problem import CartLaw, CartProblem, SegmentLaw
 from .qp import BandedQP
 from .qp import solve as solve_qp
 from .region import Region, clearance_between
-from .spline import HermiteSpline, acceleration_rows, objective_band, speed_rows, unknown_count, value_rows
+from .spline import HermiteSpline, acceleration_rows, objective_band, pair_rows, speed_rows, unknown_count, value_rows
 
 #: Time constant τ [s] weighting acceleration against speed in the objective.
 SMOOTHING_TIME = 0.5
@@ -263,6 +265,8 @@ def _run_law(problem: CartProblem, run: list[int], corridors: dict[int, Corridor
     lo = np.concatenate([corridors[j].lo for j in run])
     hi = np.concatenate([corridors[j].hi for j in run])
     rows = [value_rows(knots, times, lo, hi)]
+    rows += [pair_rows(knots, r.times, r.weights, r.lo, r.hi)
+             for r in (problem.rows[j] for j in run if problem.rows) if r is not None]
     if problem.max_velocity:
         rows += speed_rows(knots, problem.max_velocity)
     if problem.max_acceleration:

@@ -154,6 +154,7 @@ from .spline import (
     interleave,
     interleave_band,
     objective_band,
+    pair_rows,
     planar_unknown_count,
     planar_value_rows,
     speed_rows,
@@ -795,6 +796,8 @@ def _prepare_run(problem, run: list[int], geometry: dict[int, Geometry], rest: l
     rows: list[Rows] = []
     for axis, (lo, hi) in enumerate(problem.travel):
         rows += [interleave(r, axis, n) for r in control_point_rows(knots, lo, hi)]
+    rows += [pair_rows(knots, r.times, r.weights, r.lo, r.hi)
+             for r in (problem.rows[j] for j in run if problem.rows) if r is not None]
     travel = max(float(np.linalg.norm(motions[-1].q_end[:2] - motions[0].q_start[:2])), 1e-2)
     kappa = (len(knots) - 1) / travel**2 / max(float(knots[-1] - knots[0]), 1e-9)
     hessian = kappa * interleave_band(objective_band(knots, one_axis.SMOOTHING_TIME))

@@ -30,6 +30,25 @@ LOOSE_CHORD = 0.01
 
 
 @dataclass(frozen=True, eq=False)
+class LawRows:
+    """Rows ``lo <= Σ_axis first[axis] * c_axis(t_first) + second[axis] * c_axis(t_second) <= hi`` on a
+    cart law c(t) (x, then y on two axes), each on its values at two times of one segment (the corridor
+    keeps them beside its own; :mod:`cobotplan.speeds` builds them to keep the arm's joint speeds within
+    their limits).
+
+    Attributes:
+        times: Per row, its two times (rows, 2) [s], the second not before the first.
+        weights: Per row, the weights of each axis's value at them (rows, 2, axes): ``weights[i, side, axis]``.
+        lo, hi: The rows' bounds (any unit; each row is scaled before it is solved).
+    """
+
+    times: np.ndarray
+    weights: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class SegmentProblem:
     """One segment's share of a :class:`CartProblem` (what the paper's per-segment methods need).
 
@@ -96,6 +115,7 @@ class CartProblem:
             the planner widens it where the arm's joints turn too fast near the axis.
         turns: Per segment, extra whole turns of joint 1 to realise instead of the taught
             ones (None: the taught ones); to explore alternatives for hints.
+        rows: Per segment, further rows its law keeps (:class:`LawRows`), or None.
         loose: The corridor pads its samples for the cart's motion between them at its speed
             limit (:meth:`pad_speed`); loose, at no more than a generous bound by the flange's
             speed. A limit far above what the motion needs (25 m/s over a 0.02 s sample is half
@@ -115,6 +135,7 @@ class CartProblem:
     elbow: float = 0.0
     keep: tuple[float | None, ...] | None = None
     turns: tuple[int | None, ...] | None = None
+    rows: tuple[LawRows | None, ...] | None = None
     loose: bool = False
 
     @property

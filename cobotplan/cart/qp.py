@@ -341,8 +341,9 @@ def solve(qp: BandedQP, x_start: np.ndarray, tol: float = 1e-9, max_iterations: 
     the whole problem's minimiser (H is positive definite on the free unknowns); only the
     path there is shorter. None: every side from the start.
 
-    On an infeasible problem the iterates diverge: the loop stops at the first non-finite
-    direction and the result reports the violation of the last finite iterate.
+    On an infeasible problem the iterates diverge: the loop stops once the duals have grown past
+    :data:`DIVERGED`, or at the first non-finite direction, and the result reports the violation
+    of the last iterate.
     """
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         if screen is None:
@@ -350,6 +351,10 @@ def solve(qp: BandedQP, x_start: np.ndarray, tol: float = 1e-9, max_iterations: 
         return _screened(qp, x_start, tol, max_iterations, float(screen))
 
 
+#: Mean complementarity product s·z above which iterates that are not yet feasible count as diverging (an
+#: infeasible problem: the duals grow without bound). The start has it at most 1; the feasible problems of
+#: the planner peak below 10^3 on their way to 0.
+DIVERGED = 1e8
 #: Slack [row units] below which a side left out by the screen is added back.
 SCREEN_MARGIN = 1e-4
 #: The screened solve's start: every slack at least START_SLACK [row units], every
@@ -450,6 +455,8 @@ def _solve(qp: BandedQP, system: _System, x_start: np.ndarray, tol: float, max_i
         r_d[fixed] = 0.0
         r_p = system.apply(x) + s - h
         mu = _dot(s, z) / m
+        if mu > DIVERGED and np.max(np.abs(r_p)) > tol * scale:  # the duals grow without bound short of
+            break  # feasibility: an infeasible problem
         if (np.max(np.abs(r_p)) <= tol * scale and np.max(np.abs(r_d)) <= tol
                 and float(np.max(s * z)) <= tol * scale):
             converged = True

@@ -261,6 +261,38 @@ def planar_value_rows(knots: np.ndarray, t: np.ndarray, a: np.ndarray, b: np.nda
     return Rows(PLANAR_STRIDE * (one.first // 2), weights, one.lo, one.hi)
 
 
+def pair_rows(knots: np.ndarray, times: np.ndarray, weights: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Rows:
+    """Rows lo <= Σ_axis w[0, axis] c_axis(t_1) + w[1, axis] c_axis(t_2) <= hi on the law's values at two
+    times per row (``times`` (rows, 2), t_1 <= t_2, inside the knots' span; ``weights`` (rows, 2, axes)),
+    each scaled to unit largest weight: on one axis's unknowns, or on two axes' interleaved ones. A row
+    weighs the unknowns from t_1's piece to t_2's: all rows get the widest window."""
+    knots = np.asarray(knots, float)
+    times = np.asarray(times, float)
+    weights = np.asarray(weights, float)
+    axes = weights.shape[2]
+    n = unknown_count(knots) if axes == 1 else planar_unknown_count(knots)
+    i = np.clip(np.searchsorted(knots, times, side="right") - 1, 0, len(knots) - 2)
+    columns, values = [], []
+    for side in range(2):
+        h = knots[i[:, side] + 1] - knots[i[:, side]]
+        b = _basis(np.clip((times[:, side] - knots[i[:, side]]) / h, 0.0, 1.0))
+        b[:, 1] *= h
+        b[:, 3] *= h
+        one = 2 * i[:, side, None] + np.arange(4)  # the piece's unknowns on one axis
+        for axis in range(axes):
+            columns.append(one if axes == 1 else planar_index(one, axis))
+            values.append(b * weights[:, side, axis, None])
+    cols, vals = np.concatenate(columns, axis=1), np.concatenate(values, axis=1)
+    first = cols.min(axis=1)
+    width = int(np.max(cols.max(axis=1) - first, initial=0)) + 1
+    first = np.minimum(first, n - width)
+    out = np.zeros((len(times), width))
+    np.add.at(out, (np.arange(len(times))[:, None], cols - first[:, None]), vals)
+    scale = np.max(np.abs(out), axis=1)
+    scale[scale == 0] = 1.0
+    return Rows(first, out / scale[:, None], np.asarray(lo, float) / scale, np.asarray(hi, float) / scale)
+
+
 def control_point_rows(knots: np.ndarray, lo: float, hi: float) -> tuple[Rows, Rows, Rows]:
     """lo <= x(t) <= hi on the whole span: the four Bézier control points of every piece,
     p_i, p_i + h m_i / 3, p_(i+1) - h m_(i+1) / 3, p_(i+1), lie in [lo, hi] (a cubic piece lies in

@@ -1,0 +1,89 @@
+"""Joint-speed rows: rows on the cart law that keep the arm's joints within their speed limits,
+linearised in the cart's position around a law planned before.
+
+The rows' speeds are measured as the plan measures them (:mod:`cobotplan.verify`): a joint's
+speed between two samples is its change over their interval. The arm follows the flange by
+inverse kinematics, so at each sample its joints are a function q(x) of the cart's position
+alone, with dq/dx = −J(q)⁻¹(ε, 0) (ε the cart's direction in the flange's frame, as a twist:
+:func:`cobotplan.ik.joint_rates` of a cart moving at 1 m/s under a still flange). Around a law
+x̄ that the IK has followed,
+
+    q_(i+1) − q_i ≈ q̄_(i+1) − q̄_i + dq/dx|_(i+1) (x_(i+1) − x̄_(i+1)) − dq/dx|_i (x_i − x̄_i),
+
+and the rows ask |q_(i+1) − q_i| <= :func:`aimed` ω Δt of every joint whose peak is at least
+:data:`WATCHED` times its limit ω, and |x − x̄| <= a trust radius at the samples, where the
+linearisation holds. The planner solves the law again with them and builds them anew around the
+best law so far (``cobotplan.plan._keep_joint_speeds``); the rows it writes are measured as
+always, so these rows only steer the law and never vouch for it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .cart import LawRows
+from .ik import joint_rates
+from .motion import SegmentMotion
+from .robot import Robot
+
+#: Fraction of each joint's speed limit the rows aim below it, for the linearisation's error (which it
+#: does not bound: the plan measures the rows it writes).
+SPEED_MARGIN = 0.02
+#: How far [m] from the law they are built around the law may first move in one round.
+TRUST_RADIUS = 0.1
+#: The most it may move [m] in one round once rounds have shed what they asked.
+MAX_TRUST_RADIUS = 0.4
+#: Joints whose peak speed on the segment is below this fraction of their limit get no rows.
+WATCHED = 0.5
+
+
+def aimed(ratio: float, reach: float) -> float:
+    """The speed, over its limit, that the rows ask of a joint whose peak is ``ratio`` times its limit:
+    a joint over its limit sheds the share ``reach`` of its overshoot of the ceiling
+    1 - :data:`SPEED_MARGIN` (1: all of it); one within it keeps its peak (or the ceiling, if higher)."""
+    ceiling = 1.0 - SPEED_MARGIN
+    return max(ceiling, ratio - reach * (ratio - ceiling) if ratio > 1.0 else ratio)
+
+
+def joint_speed_rows(robot: Robot, motion: SegmentMotion, arm: np.ndarray, cart: np.ndarray,
+                     reach: float = 1.0, trust: float = TRUST_RADIUS) -> LawRows | None:
+    """Rows that keep the arm's joint speeds within their limits on ``motion``, linearised around
+    the law ``cart`` [m] at its samples ((n + 1,) on one axis, (n + 1, 2) on two), which the arm's
+    joints ``arm`` (n + 1, 6) [rad] follow; None when no joint comes near its limit.
+
+    Args:
+        reach: The share of its overshoot that each joint over its limit is asked to shed (:func:`aimed`).
+        trust: How far [m] from ``cart`` the law may move (each axis, at every sample).
+    """
+    cart = np.reshape(cart, (len(arm), -1))
+    n, axes = cart.shape
+    times = motion.times
+    dt = np.diff(times)
+    steps = np.diff(arm, axis=0)
+    limit = robot.velocity_limit
+    peak = np.max(np.abs(steps) / dt[:, None], axis=0, initial=0.0)
+    watched = np.flatnonzero(np.isfinite(limit) & (peak >= WATCHED * limit))
+    if not watched.size:
+        return None
+    still = np.zeros((n, 3))
+    along = np.stack([joint_rates(robot, arm, motion.rotations, still, still,  # dq/dc_axis [rad/m], (n, 6, axes)
+                                  np.ones(n) if axes == 1 else np.tile(np.eye(2)[axis], (n, 1)))
+                      for axis in range(axes)], axis=2)
+    pairs, weights, lo, hi = [], [], [], []
+    for axis in range(axes):  # the trust region
+        w = np.zeros((n, 2, axes))
+        w[:, 0, axis] = 1.0
+        pairs.append(np.column_stack([times, times]))
+        weights.append(w)
+        lo.append(cart[:, axis] - trust)
+        hi.append(cart[:, axis] + trust)
+    interval = np.column_stack([times[:-1], times[1:]])
+    for k in watched:
+        bound = aimed(peak[k] / limit[k], reach) * limit[k] * dt
+        w = np.stack([-along[:-1, k], along[1:, k]], axis=1)  # (n - 1, 2, axes)
+        offset = np.einsum("isa,isa->i", w, np.stack([cart[:-1], cart[1:]], axis=1)) - steps[:, k]
+        pairs.append(interval)
+        weights.append(w)
+        lo.append(offset - bound)  # the linear part's constant, moved over
+        hi.append(offset + bound)
+    return LawRows(*(np.concatenate(a) for a in (pairs, weights, lo, hi)))

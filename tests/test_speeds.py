@@ -1,0 +1,211 @@
+"""Joint-speed rows (cobotplan.speeds): where no wider berth slows the arm's joints enough, the
+corridor's law keeps rows on their speeds, linearised around the law before."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from props import check_trajectory, read_csv
+from typer.testing import CliRunner
+
+import cobotplan.plan as plan_module
+from cobotplan.cart.qp import Rows
+from cobotplan.cart.spline import HermiteSpline, PlanarSpline, pair_rows
+from cobotplan.cli import app
+from cobotplan.ik import BaseTargets
+from cobotplan.ik import solve as solve_ik
+from cobotplan.plan import plan_program
+from cobotplan.program import load_program
+from cobotplan.speeds import SPEED_MARGIN, WATCHED, joint_speed_rows
+
+runner = CliRunner()
+DATA = Path(__file__).resolve().parent / "data"
+FAST_TURN = DATA / "edge" / "fast_turn.yaml"
+FAST_TURN_XY = DATA / "two_axes" / "fast_turn_xy.yaml"
+HUNG_FAST_LINE = DATA / "edge" / "hung_fast_line.yaml"
+
+
+def _with_duration(tmp_path: Path, seconds: float) -> Path:
+    path = tmp_path / f"fast_turn_{seconds:g}.yaml"
+    path.write_text(FAST_TURN.read_text().replace("duration: 1.8", f"duration: {seconds:g}"))
+    return path
+
+
+def _planned_rows(path: Path, tmp_path: Path) -> tuple[dict, np.ndarray]:
+    """Plan ``path`` to a CSV, assert the tests' own checks on it (FK on the taught primitive, the
+    taught joints at the waypoints, clearance, every joint's speed between rows within the model's
+    limit); its figures and rows."""
+    out = tmp_path / f"{path.stem}.csv"
+    result = runner.invoke(app, ["plan", str(path), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    figures = check_trajectory(path, out)
+    assert figures["max_joint_speed_ratio"] <= 1.0
+    return figures, read_csv(out)[1]
+
+
+def _without_rows(path: Path, tmp_path: Path, monkeypatch) -> str:
+    """What ``plan`` says of ``path`` with no rounds of joint-speed rows (it must refuse)."""
+    monkeypatch.setattr(plan_module, "SPEED_ROUNDS", 0)
+    result = runner.invoke(app, ["plan", str(path), "-o", str(tmp_path / "without.csv")])
+    assert result.exit_code == 1
+    return result.output
+
+
+def _cart_accelerations(rows: np.ndarray, axes: int) -> np.ndarray:
+    """Each cart axis's second differences over the rows' uniform step², at rest before and after."""
+    t, cart = rows[:, 0], rows[:, 1:1 + axes]
+    dt = t[1] - t[0]
+    assert np.allclose(np.diff(t), dt)
+    padded = np.vstack([cart[:1], cart, cart[-1:]])
+    return np.abs(np.diff(padded, n=2, axis=0)) / dt**2
+
+
+def test_a_turn_no_wider_berth_slows_plans_with_rows_on_the_joints_speeds(tmp_path, monkeypatch):
+    """fast_turn: the CSV passes the tests' own checks; without the rows the same program is refused
+    on shoulder_pan_joint's speed."""
+    _, rows = _planned_rows(FAST_TURN, tmp_path)
+    assert abs(rows[-1, 2] - rows[0, 2]) > 2.3  # joint 1 turns 2.37 rad in 1.8 s
+    assert "shoulder_pan_joint moves at 1.11 times its speed limit" in _without_rows(FAST_TURN, tmp_path, monkeypatch)
+
+
+def test_the_hung_arm_s_fast_line_plans_within_the_cart_s_limits(tmp_path, monkeypatch):
+    """hung_fast_line (an independent checker's program: it built a law with joint 1 at 1.83 rad/s of
+    2.094): the CSV passes the tests' own checks, the cart keeps 1.0 m/s and 5.0 m/s²."""
+    figures, rows = _planned_rows(HUNG_FAST_LINE, tmp_path)
+    assert figures["max_cart_speed"] <= 1.0
+    assert _cart_accelerations(rows, 1).max() <= 5.0 * (1 + 1e-6)
+    first = rows[:, 0] <= 1.8
+    assert abs(rows[first][-1, 2] - rows[0, 2]) > 2.8  # joint 1 turns 2.83 rad in the 1.8 s line
+    assert "shoulder_pan_joint moves at 1.19 times its speed limit" in _without_rows(HUNG_FAST_LINE, tmp_path,
+                                                                                       monkeypatch)
+
+
+def test_on_a_carriage_too(tmp_path, monkeypatch):
+    """fast_turn_xy: the carriage's law keeps every joint within its speed limit and each axis within
+    its acceleration limit (second differences of the rows, at rest before and after); without the
+    rows it is refused on shoulder_pan_joint's speed."""
+    _, rows = _planned_rows(FAST_TURN_XY, tmp_path)
+    assert _cart_accelerations(rows, 2).max() <= 8.0 * (1 + 1e-6)
+    assert abs(rows[-1, 3] - rows[0, 3]) > 2.9  # joint 1 turns 2.92 rad in 1.6 s
+    assert "shoulder_pan_joint moves at 1.06 times its speed limit" in _without_rows(FAST_TURN_XY, tmp_path,
+                                                                                       monkeypatch)
+
+
+def test_a_segment_shorter_than_any_law_allows_keeps_its_joint_speed_finding(tmp_path):
+    """At 1.2 s joint 1 would average 1.97 rad/s of its 2.094. Widening alone leaves it at 1.68 times its
+    limit; the rounds bring its peak down but not under, and the refusal is the joint's speed (not a
+    round's cart-limits that found no law)."""
+    plan = plan_program(load_program(_with_duration(tmp_path, 1.2)))
+    seg = plan.segments[0]
+    assert not plan.ok and seg.reason.value == "joint-limits"
+    assert 1.0 < seg.measurement.max_joint_speed_ratio < 1.3
+    assert seg.detail.startswith("shoulder_pan_joint moves at ")
+
+
+def test_the_rounds_keep_the_cart_at_rest_where_it_rested(tmp_path):
+    """fast_turn_and_back: the cart rests at T3 before the rounds; a round that could pass T3 only by
+    moving there is refused, so the plan never warns that the cart passes it."""
+    plan = plan_program(load_program(DATA / "edge" / "fast_turn_and_back.yaml"))
+    assert not [w for _, w in plan.warnings if "the cart passes at" in w]
+    assert plan.segments[0].reason.value == "joint-limits"
+    for seg in plan.segments:
+        if seg.cart is not None and seg.motion.index == 1:
+            assert abs(float(seg.cart.at(np.array([seg.motion.t1]))[1][0])) <= 1e-9
+
+
+def test_solving_the_plan_s_problem_again_gives_its_law():
+    """plan.problem carries the rows the law was planned with: solving it again gives the same law."""
+    from cobotplan.cart import solve
+
+    plan = plan_program(load_program(FAST_TURN))
+    assert plan.ok and plan.problem.rows[0] is not None
+    again = solve(plan.problem, "corridor")
+    np.testing.assert_array_equal(again.segments[0].positions, plan.segments[0].cart.positions)
+
+
+def _too_fast(monkeypatch):
+    """fast_turn's law before the rounds (shoulder_pan_joint at 1.11 times its limit) and its rows."""
+    monkeypatch.setattr(plan_module, "SPEED_ROUNDS", 0)
+    plan = plan_program(load_program(FAST_TURN))
+    seg = plan.segments[0]
+    assert seg.reason.value == "joint-limits" and seg.joints is not None
+    return plan.robot, seg.motion, seg.joints
+
+
+def test_the_rows_are_the_first_order_change_of_the_joints_between_samples(monkeypatch):
+    """Around a law x̄, move the cart by ε·bump(t) and solve the IK again: each watched joint's change
+    between samples differs from the rows' linear prediction by O(ε²) (a quarter when ε halves). At x̄
+    the rows of a joint over its limit hold exactly where it keeps within (1 - margin) of it, and
+    those of a joint within its limit everywhere."""
+    robot, motion, joints = _too_fast(monkeypatch)
+    cart, arm = joints[:, 0], joints[:, 1:]
+    rows = joint_speed_rows(robot, motion, arm, cart)
+    assert rows is not None
+    dt = np.diff(motion.times)
+    limit = robot.velocity_limit
+    chords = np.diff(arm, axis=0)
+    peaks = np.max(np.abs(chords) / dt[:, None], axis=0) / limit
+    watched = [k for k in range(6) if peaks[k] >= WATCHED]
+    assert 0 in watched and peaks[0] > 1.1  # shoulder_pan_joint, too fast
+    n = len(cart)
+    assert len(rows.lo) == n + len(watched) * (n - 1)
+    offset = 0.5 * (rows.lo + rows.hi)
+    for b, k in enumerate(watched):
+        sl = slice(n + b * (n - 1), n + (b + 1) * (n - 1))
+        value = rows.weights[sl, 0, 0] * cart[:-1] + rows.weights[sl, 1, 0] * cart[1:]
+        holds = (rows.lo[sl] <= value) & (value <= rows.hi[sl])
+        within = np.abs(chords[:, k]) <= (1 - SPEED_MARGIN) * limit[k] * dt + 1e-12 if peaks[k] > 1 else True
+        assert np.array_equal(holds, np.broadcast_to(within, holds.shape)), k
+    u = (motion.times - motion.t0) / motion.duration
+    bump = np.sin(np.pi * u) ** 2
+    errors = []
+    for eps in (4e-3, 2e-3):
+        moved = cart + eps * bump
+        ik = solve_ik(robot, BaseTargets(robot, motion.positions, motion.rotations, moved), motion.arm_start)
+        got = np.diff(ik.joints, axis=0)
+        worst = 0.0
+        for b, k in enumerate(watched):
+            sl = slice(n + b * (n - 1), n + (b + 1) * (n - 1))
+            predicted = rows.weights[sl, 0, 0] * moved[:-1] + rows.weights[sl, 1, 0] * moved[1:] - offset[sl]
+            worst = max(worst, float(np.max(np.abs(predicted - got[:, k]))))
+            first_order = float(np.max(np.abs(got[:, k] - chords[:, k])))
+            assert first_order > 10 * worst  # the change is there, and the rows capture it
+        errors.append(worst)
+    assert errors[1] == pytest.approx(errors[0] / 4, rel=0.3)
+
+
+def test_pair_rows_weigh_the_law_at_two_times():
+    """Each row is w1·x(t1) + w2·x(t2) of the spline, scaled, for times within one piece, across
+    pieces, on the last piece and at the knots."""
+    rng = np.random.default_rng(3)
+    knots = np.array([0.0, 0.2, 0.45, 0.6, 1.0])
+    spline = HermiteSpline(knots, rng.normal(size=5), rng.normal(size=5))
+    z = np.empty(10)
+    z[0::2], z[1::2] = spline.values, spline.slopes
+    t1 = np.array([0.05, 0.1, 0.5, 0.7, 0.0, 0.2, 0.9])
+    t2 = np.array([0.15, 0.5, 0.62, 1.0, 0.0, 0.45, 0.95])
+    weights = rng.normal(size=(7, 2))
+    rows = pair_rows(knots, np.column_stack([t1, t2]), weights[:, :, None], -np.ones(7), np.ones(7))
+    assert isinstance(rows, Rows) and rows.width == 8  # (0.1, 0.5): from piece 0 to piece 2
+    want = weights[:, 0] * spline.value(t1) + weights[:, 1] * spline.value(t2)
+    np.testing.assert_allclose(rows.apply(z) / rows.hi, want, rtol=1e-12, atol=1e-12)
+    assert np.allclose(np.max(np.abs(rows.weights), axis=1), 1.0)
+
+
+def test_pair_rows_on_a_carriage_weigh_both_axes_at_two_times():
+    """On two axes' interleaved unknowns: Σ_axis w1·c_axis(t1) + w2·c_axis(t2) of the planar spline."""
+    rng = np.random.default_rng(5)
+    knots = np.array([0.0, 0.3, 0.5, 1.0])
+    spline = PlanarSpline(HermiteSpline(knots, rng.normal(size=4), rng.normal(size=4)),
+                          HermiteSpline(knots, rng.normal(size=4), rng.normal(size=4)))
+    z = np.empty(16)
+    z[0::4], z[1::4], z[2::4], z[3::4] = spline.x.values, spline.x.slopes, spline.y.values, spline.y.slopes
+    assert np.allclose(PlanarSpline.from_unknowns(knots, z).at(np.array([0.4]))[0], spline.at(np.array([0.4]))[0])
+    t = np.array([[0.1, 0.2], [0.25, 0.35], [0.0, 1.0], [0.6, 0.6], [0.5, 0.9]])
+    weights = rng.normal(size=(5, 2, 2))
+    rows = pair_rows(knots, t, weights, -np.ones(5), np.ones(5))
+    at1, at2 = spline.at(t[:, 0])[0], spline.at(t[:, 1])[0]
+    want = np.einsum("ia,ia->i", weights[:, 0], at1) + np.einsum("ia,ia->i", weights[:, 1], at2)
+    np.testing.assert_allclose(rows.apply(z) / rows.hi, want, rtol=1e-12, atol=1e-12)
