@@ -209,3 +209,22 @@ def test_pair_rows_on_a_carriage_weigh_both_axes_at_two_times():
     at1, at2 = spline.at(t[:, 0])[0], spline.at(t[:, 1])[0]
     want = np.einsum("ia,ia->i", weights[:, 0], at1) + np.einsum("ia,ia->i", weights[:, 1], at2)
     np.testing.assert_allclose(rows.apply(z) / rows.hi, want, rtol=1e-12, atol=1e-12)
+
+
+def test_check_s_least_duration_for_a_segment_too_fast_plans(tmp_path):
+    """check on fast_turn at 1.4 s: refused on shoulder_pan_joint's speed, with the least duration that
+    lets the rounds keep it within its limit; that duration plans (checked on the CSV), and check passes
+    the planned fast_turn itself (its hints solve without the plan's joint-speed rows)."""
+    import json
+    import re
+
+    path = _with_duration(tmp_path, 1.4)
+    result = runner.invoke(app, ["check", str(path), "--json"])
+    assert result.exit_code == 1
+    seg = json.loads(result.stdout)["programs"][0]["segments"][0]
+    assert seg["reason"] == "joint-limits"
+    hint = next(h for h in seg["hints"] if h.startswith("lengthen the segment to 'T3' to at least duration: "))
+    least = float(re.search(r"duration: ([0-9.]+) s", hint).group(1))
+    assert 1.4 < least < 1.8
+    _planned_rows(_with_duration(tmp_path, least), tmp_path)
+    assert runner.invoke(app, ["check", str(FAST_TURN)]).exit_code == 0
