@@ -1,7 +1,7 @@
 """Benchmarks of cobotplan: every speed figure the project promises, in one run (not run by the tests).
 
     python benchmarks/bench.py                 # everything, about five minutes
-    python benchmarks/bench.py --only startup  # one section (startup, rows, commands, blas, laws, planar)
+    python benchmarks/bench.py --only startup  # one section (startup, rows, commands, blas, laws, planar, speeds)
     python benchmarks/bench.py --runs 21       # more pairs per whole-process figure
 
 Whole-process figures run the command as a user does (a fresh Python process, its imports
@@ -61,7 +61,7 @@ PAPER_GD_RATE = 2e-5
 #: Rows of the large plan: the paper's 200 s line at this planner.step gives 10^6 rows (the most a
 #: trajectory may have: 999,999 intervals).
 LARGE_STEP = 200.0 / 999_999
-SECTIONS = ("startup", "rows", "commands", "blas", "laws", "planar")
+SECTIONS = ("startup", "rows", "commands", "blas", "laws", "planar", "speeds")
 
 
 # -- whole processes, paired ---------------------------------------------------------------
@@ -348,6 +348,23 @@ def planar(repeat: int, scratch: Path) -> None:
     report_alone("cobotplan plan paper_xy.yaml (whole process)", a)
 
 
+def speeds(repeat: int, scratch: Path) -> None:
+    """The rounds of rows on the joints' speeds (cobotplan.plan._keep_joint_speeds), in process."""
+    from cobotplan.plan import plan_prepared
+
+    print("joint-speed rows: programs no wider berth slows enough, planned in process (medians of "
+          f"{repeat})")
+    data = ROOT / "tests" / "data"
+    short = scratch / "fast_turn_1.2.yaml"
+    short.write_text((data / "edge" / "fast_turn.yaml").read_text().replace("duration: 1.8", "duration: 1.2"))
+    for label, path in (("hung_fast_line (plans)", data / "edge" / "hung_fast_line.yaml"),
+                        ("fast_turn_xy, two axes (plans)", data / "two_axes" / "fast_turn_xy.yaml"),
+                        ("fast_turn at 1.2 s (refused)", short)):
+        program, robot, motions, _ = _paper_problem(path)
+        seconds, plan = median_time(lambda p=program, r=robot, m=motions: plan_prepared(p, r, m), repeat)
+        print(f"  {label:34s} {seconds:7.3f} s ({'ok' if plan.ok else 'refused'})")
+
+
 def machine() -> str:
     cpu = "unknown cpu"
     try:
@@ -394,6 +411,8 @@ def main() -> None:
                 laws(args.repeat)
             elif section == "planar":
                 planar(max(3, args.repeat // 4), scratch)
+            elif section == "speeds":
+                speeds(max(3, args.repeat // 4), scratch)
 
 
 if __name__ == "__main__":
