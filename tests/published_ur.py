@@ -21,8 +21,12 @@ PUBLISHED_DH = {
 #: DH twist angles [rad] of every UR arm.
 ALPHA = (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0)
 
-#: Joint speeds [deg/s] of the data sheets: base, shoulder, elbow, wrist 1, 2, 3.
+#: Joint speeds [deg/s] of the data sheets: base, shoulder, elbow, wrist 1, 2, 3 (the CB-series: the
+#: user manuals UR3/CB3, UR5/CB3 and UR10/CB3, version 3.13, "Technical specifications").
 DATA_SHEET_SPEED = {
+    "ur3": (180, 180, 180, 360, 360, 360),
+    "ur5": (180, 180, 180, 180, 180, 180),
+    "ur10": (120, 120, 180, 180, 180, 180),
     "ur3e": (180, 180, 180, 360, 360, 360),
     "ur5e": (180, 180, 180, 180, 180, 180),
     "ur10e": (120, 120, 180, 180, 180, 180),

@@ -68,11 +68,15 @@ def test_closed_form_kinematics_uses_the_published_table(name):
     assert np.abs(kin.forward(qs) - ref).max() < TOL
 
 
-@pytest.mark.parametrize("name", E_SERIES)
+@pytest.mark.parametrize("name", [*E_SERIES, "ur3", "ur5", "ur10", "ur3_limited", "ur5_gripper", "ur10_limited"])
 def test_speed_limits_are_the_data_sheets(name):
+    """The e-series and, in place of their URDFs' 2.16 and 3.15 rad/s, the CB-series and their variants."""
     robot = _load(name)
-    assert robot.velocity_limit == pytest.approx(np.radians(DATA_SHEET_SPEED[name]), rel=1e-12)
-    assert robot.model.velocityLimit == pytest.approx(np.radians(DATA_SHEET_SPEED[name]), rel=1e-12)
+    sheet = np.radians(DATA_SHEET_SPEED[name.split("_")[0]])
+    assert robot.velocity_limit == pytest.approx(sheet, rel=1e-12)
+    assert robot.model.velocityLimit == pytest.approx(sheet, rel=1e-12)
+    if name in ("ur10", "ur3"):  # the URDF gives shoulder_pan_joint 2.16 rad/s
+        assert pin.buildModelFromUrdf(str(_erd_urdf(name))).velocityLimit[0] == pytest.approx(2.16)
 
 
 @pytest.mark.parametrize("name", E_SERIES)

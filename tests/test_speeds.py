@@ -89,7 +89,7 @@ def test_on_a_carriage_too(tmp_path, monkeypatch):
     _, rows = _planned_rows(FAST_TURN_XY, tmp_path)
     assert _cart_accelerations(rows, 2).max() <= 8.0 * (1 + 1e-6)
     assert abs(rows[-1, 3] - rows[0, 3]) > 2.9  # joint 1 turns 2.92 rad in 1.6 s
-    assert "shoulder_pan_joint moves at 1.06 times its speed limit" in _without_rows(FAST_TURN_XY, tmp_path,
+    assert "shoulder_pan_joint moves at 1.10 times its speed limit" in _without_rows(FAST_TURN_XY, tmp_path,
                                                                                        monkeypatch)
 
 

@@ -55,6 +55,17 @@ SPEED_LIMITS_DEG_S: dict[str, tuple[float, float, float, float, float, float]] =
     "ur30": (120.0, 120.0, 150.0, 210.0, 210.0, 210.0),
 }
 
+#: The CB-series arms' joint speed limits [deg/s] from their data sheets (the user manuals UR3/CB3,
+#: UR5/CB3 and UR10/CB3 3.13, as UR's ROS 2 description's config/<model>/joint_limits.yaml cites them).
+#: They replace the speeds of example-robot-data's URDFs of these arms (2.16 and 3.15 rad/s, which
+#: are not the data sheets': the UR10's base would be allowed 3 % more than it has), for every
+#: variant of their names (``ur5_limited``, ``ur5_gripper``).
+CB_SPEED_LIMITS_DEG_S: dict[str, tuple[float, float, float, float, float, float]] = {
+    "ur3": (180.0, 180.0, 180.0, 360.0, 360.0, 360.0),
+    "ur5": (180.0, 180.0, 180.0, 180.0, 180.0, 180.0),
+    "ur10": (120.0, 120.0, 180.0, 180.0, 180.0, 180.0),
+}
+
 #: Joint position ranges [deg], +-value, from the same data sheets: +-360 deg for every
 #: joint, except the UR3e's wrist 3, which the data sheet gives as infinite rotation.
 POSITION_LIMITS_DEG: dict[str, tuple[float, float, float, float, float, float]] = {

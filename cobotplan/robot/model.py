@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import RobotModelError
-from .dh import DH_MODELS, build_dh_model
+from .dh import CB_SPEED_LIMITS_DEG_S, DH_MODELS, JOINT_NAMES, build_dh_model
 
 #: Largest tilt of the joint-1 axis from world z that still counts as vertical [rad].
 AXIS_TILT_TOLERANCE = 1e-6
@@ -418,7 +418,24 @@ def load_robot(model: str | None, urdf: str | None, flange: str, mount: pin.SE3,
         said = " ".join(parser_said().split())
         raise RobotModelError("robot.urdf", f"cannot read URDF '{path}': {error}"
                               + (f" (the URDF parser says: {said[:400]})" if said else "")) from None
+    if model is not None:
+        _data_sheet_speeds(model, arm)
     return Robot(label, arm, flange, mount, tcp, axes)
+
+
+def _data_sheet_speeds(model: str, arm: pin.Model) -> None:
+    """Give a CB-series arm (``ur3``, ``ur5``, ``ur10`` and their variants) its data sheet's joint speeds
+    (:data:`.dh.CB_SPEED_LIMITS_DEG_S`) in place of its URDF's (in place)."""
+    limits = CB_SPEED_LIMITS_DEG_S.get(model.split("_")[0])
+    if limits is None:
+        return
+    speeds = np.array(arm.velocityLimit, dtype=float)
+    for name, deg_s in zip(JOINT_NAMES, limits):
+        if arm.existJointName(name):
+            speeds[arm.joints[arm.getJointId(name)].idx_v] = np.radians(deg_s)
+    arm.velocityLimit = speeds
+    if hasattr(arm, "lowerVelocityLimit"):  # pinocchio >= 4 keeps the reverse bound too (as a magnitude)
+        arm.lowerVelocityLimit = speeds
 
 
 def _joint_kind(joint) -> str:

@@ -199,8 +199,10 @@ class Arm:
 
     @property
     def velocity(self) -> np.ndarray:
-        """Joint speed limits [rad/s]."""
-        return np.array(self.model.velocityLimit)
+        """Joint speed limits [rad/s]: the data sheet's (not the URDF's)."""
+        from published_ur import DATA_SHEET_SPEED
+
+        return np.radians(np.array(DATA_SHEET_SPEED[self.name], float))
 
     @property
     def axis_xy(self) -> np.ndarray:

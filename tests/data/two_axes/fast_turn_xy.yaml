@@ -1,7 +1,7 @@
 # planar_ur10_round_the_flange in 1.6 s instead of 12, under [2, 2] m/s and [8, 8] m/s^2: the base
 # overtakes the flange round its -y side while joint 1 turns +2.92 rad. On the law of least clearance
-# shoulder_pan_joint would turn at 2.07 times its limit of 2.094 rad/s; keeping twice r_C from the axis,
-# at 1.06 times, and a wider berth has no law. The plan keeps rows on the joints' speeds, and the
+# shoulder_pan_joint would turn at 2.14 times its limit of 2.094 rad/s; keeping twice r_C from the axis,
+# at 1.10 times, and a wider berth has no law. The plan keeps rows on the joints' speeds, and the
 # carriage spreads joint 1's turn over the segment.
 version: 1
 name: fast-turn-xy
