@@ -242,8 +242,12 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
         duration = _least_duration(plan, j) if speed else None
         if duration is not None:
             least = quote(duration, 4, up=True, significant=True)
+            assert result.measurement is not None  # a segment too fast was measured
+            fastest = result.measurement.fastest_joint
+            other = ("re-teach the waypoints farther from joint 1's axis" if fastest == plan.robot.joint_names[0]
+                     else f"re-teach the waypoints so {fastest} need not turn as far")
             out.append(f"lengthen the segment to '{b}' to at least duration: {least} s (the joints then stay "
-                       "within their speed limits), or re-teach the waypoints farther from joint 1's axis")
+                       f"within their speed limits), or {other}")
         else:
             out.append(f"re-teach '{a}' or '{b}' so the joints stay away from their limits, or lengthen the duration")
     if shrink and reason in (Reason.START_INSIDE, Reason.END_INSIDE, Reason.CROSSING):

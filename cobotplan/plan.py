@@ -39,6 +39,9 @@ SPEED_RETRIES = 3
 SPEED_ROUNDS = 8
 #: The least share of a joint's overshoot a round of :func:`_keep_joint_speeds` asks it to shed.
 LEAST_REACH = 0.2
+#: Speed over its limit [1] at the planner's rows below which a joint counts as settled: the rounds go
+#: on (keeping the best plan) while one that passes is faster, for the speed between rows.
+SETTLED = 1.0 - SPEED_MARGIN / 2
 #: A waypoint time t with |t * rate - k| within this (times max(1, k)) of an integer k
 #: counts as the grid time k / rate (the planner's rule for duration / step ratios).
 GRID_TOLERANCE = 1e-9
@@ -384,10 +387,12 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
     refused for other reasons than a joint's speed, less overshoot. A heuristic: a refusal that
     remains says this law did not get the joints within their limits, not that none could.
     """
-    def score(segs: list[SegmentPlan]) -> tuple[int, int, float]:
+    def score(segs: list[SegmentPlan]) -> tuple[int, int, float, float]:
         fast = [s.measurement.max_joint_speed_ratio for s in segs if _too_fast(s) and s.measurement is not None]
         refused = sum(not s.ok for s in segs)
-        return refused, refused - len(fast), sum(fast)
+        close = [max(s.measurement.max_joint_speed_ratio - SETTLED, 0.0) for s in segs
+                 if s.ok and s.measurement is not None]
+        return refused, refused - len(fast), sum(fast), sum(close)
 
     def passing(segs: list[SegmentPlan]) -> set[int]:
         return {k for k, _ in passing_rests(program, segs)}
@@ -423,7 +428,7 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
             trust = min(2.0 * trust, MAX_TRUST_RADIUS) if shed else trust
         else:
             trust /= 2
-        if all(s.ok for s in best):
+        if score(best)[:3] == (0, 0, 0.0) and score(best)[3] == 0.0:  # every joint settled below its limit
             break
     return best, best_problem
 

@@ -26,8 +26,8 @@ from .ik import joint_rates
 from .motion import SegmentMotion
 from .robot import Robot
 
-#: Fraction of each joint's speed limit the rows aim below it, for the linearisation's error (which it
-#: does not bound: the plan measures the rows it writes).
+#: Fraction of each joint's speed limit the rows aim below it, for the linearisation's error and the
+#: speed between rows (neither bounded by it: the plan measures the rows it writes).
 SPEED_MARGIN = 0.02
 #: How far [m] from the law they are built around the law may first move in one round.
 TRUST_RADIUS = 0.1
@@ -39,10 +39,11 @@ WATCHED = 0.5
 
 def aimed(ratio: float, reach: float) -> float:
     """The speed, over its limit, that the rows ask of a joint whose peak is ``ratio`` times its limit:
-    a joint over its limit sheds the share ``reach`` of its overshoot of the ceiling
-    1 - :data:`SPEED_MARGIN` (1: all of it); one within it keeps its peak (or the ceiling, if higher)."""
+    above the ceiling 1 - :data:`SPEED_MARGIN` it sheds the share ``reach`` of the excess (1: all of
+    it), below it may go up to the ceiling. (The rows hold the speeds at the planner's rows; between
+    them, and at a controller's rate, a joint may go a little faster: hence the margin.)"""
     ceiling = 1.0 - SPEED_MARGIN
-    return max(ceiling, ratio - reach * (ratio - ceiling) if ratio > 1.0 else ratio)
+    return ceiling + (1.0 - reach) * max(ratio - ceiling, 0.0)
 
 
 def joint_speed_rows(robot: Robot, motion: SegmentMotion, arm: np.ndarray, cart: np.ndarray,

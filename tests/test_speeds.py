@@ -225,6 +225,26 @@ def test_check_s_least_duration_for_a_segment_too_fast_plans(tmp_path):
     assert seg["reason"] == "joint-limits"
     hint = next(h for h in seg["hints"] if h.startswith("lengthen the segment to 'T3' to at least duration: "))
     least = float(re.search(r"duration: ([0-9.]+) s", hint).group(1))
+    assert hint.endswith("or re-teach the waypoints farther from joint 1's axis")  # joint 1 is the fast one
     assert 1.4 < least < 1.8
     _planned_rows(_with_duration(tmp_path, least), tmp_path)
     assert runner.invoke(app, ["check", str(FAST_TURN)]).exit_code == 0
+
+
+@pytest.mark.parametrize("ratio, shown", [(1.003, "1.0030"), (1.0049, "1.0049"), (1.114, "1.11"), (1.26, "1.26")])
+def test_a_joint_just_over_its_limit_is_not_said_to_move_at_1_00_times_it(ratio, shown):
+    """The joint-speed finding prints the ratio to the digits that show it over 1."""
+    import dataclasses
+
+    from cobotplan.verify import Bounds, findings
+
+    plan = plan_program(load_program(FAST_TURN))
+    seg = plan.segments[0]
+    m = seg.measurement
+    peak = float(np.max(m.speed_peaks[m.axes:]))
+    k = int(np.argmax(m.speed_peaks[m.axes:]))
+    limits = np.full(6, np.inf)
+    limits[k] = peak / ratio
+    found = findings(dataclasses.replace(m, speed_limit=limits), Bounds.of(plan.program), plan.robot, seg.motion,
+                     "corridor")
+    assert [f.message for f in found] == [f"{plan.robot.joint_names[k]} moves at {shown} times its speed limit"]
