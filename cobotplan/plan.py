@@ -378,14 +378,16 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
     """Plan again where joints are too fast, the law keeping rows on their speeds (:mod:`.speeds`)
     built around the best plan so far, for at most :data:`SPEED_ROUNDS` rounds.
 
-    A round's rows ask every joint over its limit to shed a share ``reach`` of its overshoot, all of it
-    at first, within ``trust`` [m] of the law they are built around. Where that leaves a segment with
-    no law, or makes the cart pass a waypoint where the plan before rested, the round asked too much:
-    the share is halved for good, and below :data:`LEAST_REACH` the rounds end. A round that does not
-    improve on the best halves the trust radius; one that sheds what it asked doubles it (up to
-    :data:`.speeds.MAX_TRUST_RADIUS`). The plan kept is the best: fewer segments refused, fewer
-    refused for other reasons than a joint's speed, less overshoot. A heuristic: a refusal that
-    remains says this law did not get the joints within their limits, not that none could.
+    A round's rows ask every joint above the ceiling (:func:`.speeds.aimed`) to shed a share ``reach``
+    of its excess, all of it at first, within ``trust`` [m] of the law they are built around. Where
+    that leaves a segment with no law, or makes the cart pass a waypoint where the plan before rested,
+    the round asked too much: the share is halved for good, and below :data:`LEAST_REACH` the rounds
+    end. A round that does not improve on the best halves the trust radius; one that sheds what it
+    asked doubles it (up to :data:`.speeds.MAX_TRUST_RADIUS`). The plan kept is the best: fewer
+    segments refused, fewer refused for other reasons than a joint's speed, less overshoot, then
+    less speed above :data:`SETTLED`; the rounds end once no segment is refused and every joint is
+    settled. A heuristic: a refusal that remains says this law did not get the joints within their
+    limits, not that none could.
     """
     def score(segs: list[SegmentPlan]) -> tuple[int, int, float, float]:
         fast = [s.measurement.max_joint_speed_ratio for s in segs if _too_fast(s) and s.measurement is not None]
@@ -428,7 +430,7 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
             trust = min(2.0 * trust, MAX_TRUST_RADIUS) if shed else trust
         else:
             trust /= 2
-        if score(best)[:3] == (0, 0, 0.0) and score(best)[3] == 0.0:  # every joint settled below its limit
+        if score(best) == (0, 0, 0.0, 0.0):  # nothing refused, every joint settled below its limit
             break
     return best, best_problem
 

@@ -53,7 +53,8 @@ def joint_speed_rows(robot: Robot, motion: SegmentMotion, arm: np.ndarray, cart:
     joints ``arm`` (n + 1, 6) [rad] follow; None when no joint comes near its limit.
 
     Args:
-        reach: The share of its overshoot that each joint over its limit is asked to shed (:func:`aimed`).
+        reach: The share of its excess over the ceiling that each joint above it is asked to shed
+            (:func:`aimed`).
         trust: How far [m] from ``cart`` the law may move (each axis, at every sample).
     """
     cart = np.reshape(cart, (len(arm), -1))
