@@ -385,15 +385,17 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
     end. A round that does not improve on the best halves the trust radius; one that sheds what it
     asked doubles it (up to :data:`.speeds.MAX_TRUST_RADIUS`). The plan kept is the best: fewer
     segments refused, fewer refused for other reasons than a joint's speed, less overshoot, then
-    less speed above :data:`SETTLED`; the rounds end once no segment is refused and every joint is
-    settled. A heuristic: a refusal that remains says this law did not get the joints within their
+    less speed above :data:`SETTLED` where rows steer; the rounds end once no segment is refused and
+    every steered one is settled. A heuristic: a refusal that remains says this law did not get the joints within their
     limits, not that none could.
     """
-    def score(segs: list[SegmentPlan]) -> tuple[int, int, float, float]:
+    def score(segs: list[SegmentPlan], steered: list[LawRows | None]) -> tuple[int, int, float, float]:
+        """Refused, refused for other reasons than speed, overshoot; then speed above SETTLED of the
+        segments that pass with rows (``steered``: per segment, its rows or None)."""
         fast = [s.measurement.max_joint_speed_ratio for s in segs if _too_fast(s) and s.measurement is not None]
         refused = sum(not s.ok for s in segs)
-        close = [max(s.measurement.max_joint_speed_ratio - SETTLED, 0.0) for s in segs
-                 if s.ok and s.measurement is not None]
+        close = [max(s.measurement.max_joint_speed_ratio - SETTLED, 0.0) for s, r in zip(segs, steered)
+                 if r is not None and s.ok and s.measurement is not None]
         return refused, refused - len(fast), sum(fast), sum(close)
 
     def passing(segs: list[SegmentPlan]) -> set[int]:
@@ -422,7 +424,7 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
             if reach < LEAST_REACH:
                 break
             continue
-        if score(planned) < score(best):
+        if score(planned, trial_rows) < score(best, trial_rows):
             measured = {j: planned[j].measurement for j in asked}
             shed = all(m is not None and m.max_joint_speed_ratio <= asked[j] + SPEED_MARGIN
                        for j, m in measured.items())
@@ -430,7 +432,7 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
             trust = min(2.0 * trust, MAX_TRUST_RADIUS) if shed else trust
         else:
             trust /= 2
-        if score(best) == (0, 0, 0.0, 0.0):  # nothing refused, every joint settled below its limit
+        if score(best, rows) == (0, 0, 0.0, 0.0):  # nothing refused, every steered joint settled
             break
     return best, best_problem
 
