@@ -354,15 +354,14 @@ def _plan_all(program: Program, robot: Robot, problem: CartProblem, method: str,
         segments = _planned(program, robot, problem, method, steps)
         changed = False
         for j, seg in enumerate(segments):
-            ratio = seg.measurement.max_joint_speed_ratio if seg.measurement is not None else 0.0
             if j in widened and seg.cart is None:  # the wider berth has no law: back to the last one
                 keep[j] = widened.pop(j)
                 frozen.add(j)
                 changed = True
-            elif seg.reason == Reason.JOINT_LIMITS and ratio > 1.0 and j not in frozen and round_ < rounds - 2:
+            elif _too_fast(seg) and j not in frozen and round_ < rounds - 2 and seg.measurement is not None:
                 # (not in the last two rounds, which are left to plan a widening that lost its law back)
                 widened[j] = keep[j]
-                keep[j] = problem.segment(j).keep_radius * min(1.1 * ratio, 2.0)
+                keep[j] = problem.segment(j).keep_radius * min(1.1 * seg.measurement.max_joint_speed_ratio, 2.0)
                 changed = True
         if not changed:
             break
