@@ -35,8 +35,10 @@ from .verify import Bounds, Measurement, findings, measure
 DEFAULT_METHOD = METHODS[0]
 #: Times the corridor is planned again with more clearance when a joint is too fast.
 SPEED_RETRIES = 3
-#: Rounds of the law planned again with rows on the joints' speeds (:func:`_keep_joint_speeds`).
-SPEED_ROUNDS = 8
+#: Rounds of the law planned again with rows on the joints' speeds (:func:`_keep_joint_speeds`), at most.
+SPEED_ROUNDS = 16
+#: Rounds in a row that do not improve on the best plan after which :func:`_keep_joint_speeds` stops.
+STALLED_ROUNDS = 2
 #: The least share of a joint's overshoot a round of :func:`_keep_joint_speeds` asks it to shed.
 LEAST_REACH = 0.2
 #: Speed over its limit [1] at the planner's rows below which a joint counts as settled: the rounds go
@@ -381,12 +383,13 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
     of its excess, all of it at first, within ``trust`` [m] of the law they are built around. Where
     that leaves a segment with no law, or makes the cart pass a waypoint where the plan before rested,
     the round asked too much: the share is halved for good, and below :data:`LEAST_REACH` the rounds
-    end. A round that does not improve on the best halves the trust radius; one that sheds what it
-    asked doubles it (up to :data:`.speeds.MAX_TRUST_RADIUS`). The plan kept is the best: fewer
-    segments refused, fewer refused for other reasons than a joint's speed, less overshoot, then
-    less speed above :data:`SETTLED` where rows steer; the rounds end once no segment is refused and
-    every steered one is settled. A heuristic: a refusal that remains says this law did not get the joints within their
-    limits, not that none could.
+    end. A round that does not improve on the best halves the trust radius, and after
+    :data:`STALLED_ROUNDS` of them in a row the rounds end; one that sheds what it asked doubles it
+    (up to :data:`.speeds.MAX_TRUST_RADIUS`). The plan kept is the best: fewer segments refused,
+    fewer refused for other reasons than a joint's speed, less overshoot, then less speed above
+    :data:`SETTLED` where rows steer; the rounds end once no segment is refused and every steered
+    one is settled. A heuristic: a refusal that remains says this law did not get the joints within
+    their limits, not that none could.
     """
     def score(segs: list[SegmentPlan], steered: list[LawRows | None]) -> tuple[int, int, float, float]:
         """Refused, refused for other reasons than speed, overshoot; then speed above SETTLED of the
@@ -403,7 +406,7 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
     best, best_problem = segments, problem
     rests = passing(segments)
     rows: list[LawRows | None] = list(problem.rows or (None,) * len(segments))
-    reach, trust = 1.0, TRUST_RADIUS
+    reach, trust, stalled = 1.0, TRUST_RADIUS, 0
     for _ in range(SPEED_ROUNDS):
         trial_rows = list(rows)
         asked = {}
@@ -429,8 +432,12 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
                        for j, m in measured.items())
             best, best_problem, rows = planned, trial, trial_rows
             trust = min(2.0 * trust, MAX_TRUST_RADIUS) if shed else trust
+            stalled = 0
         else:
             trust /= 2
+            stalled += 1
+            if stalled == STALLED_ROUNDS:
+                break
         if score(best, rows) == (0, 0, 0.0, 0.0):  # nothing refused, every steered joint settled
             break
     return best, best_problem

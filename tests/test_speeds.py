@@ -25,6 +25,7 @@ DATA = Path(__file__).resolve().parent / "data"
 FAST_TURN = DATA / "edge" / "fast_turn.yaml"
 FAST_TURN_XY = DATA / "two_axes" / "fast_turn_xy.yaml"
 HUNG_FAST_LINE = DATA / "edge" / "hung_fast_line.yaml"
+FAST_CROSS = DATA / "edge" / "fast_cross.yaml"
 
 
 def _with_duration(tmp_path: Path, seconds: float) -> Path:
@@ -91,6 +92,36 @@ def test_on_a_carriage_too(tmp_path, monkeypatch):
     assert abs(rows[-1, 3] - rows[0, 3]) > 2.9  # joint 1 turns 2.92 rad in 1.6 s
     assert "shoulder_pan_joint moves at 1.10 times its speed limit" in _without_rows(FAST_TURN_XY, tmp_path,
                                                                                        monkeypatch)
+
+
+def test_a_crossing_that_sheds_half_its_excess_a_round_plans(tmp_path, monkeypatch):
+    """fast_cross (an independent checker's program): wrist_3_joint at 1.84 times its limit before the
+    rounds, which can ask only half the excess at a time and need more than eight; the CSV passes
+    the tests' own checks."""
+    _, rows = _planned_rows(FAST_CROSS, tmp_path)
+    assert abs(rows[-1, 7] - rows[0, 7]) > 2.6  # wrist_3_joint turns 2.65 rad in 0.94 s
+    assert "wrist_3_joint moves at 1.84 times its speed limit" in _without_rows(FAST_CROSS, tmp_path, monkeypatch)
+
+
+def test_the_rounds_end_once_they_stop_improving(tmp_path, monkeypatch):
+    """Rounds that find a law no better than the best plan so far (here: each round's law is the one
+    from before the rounds) end after STALLED_ROUNDS of them, not at SPEED_ROUNDS, and the plan kept
+    is the one from before."""
+    rounds = []
+    keep = plan_module._keep_joint_speeds
+
+    def unchanged(program, robot, problem, segments, steps):
+        def again(*args):
+            rounds.append(args[2].rows)
+            return segments
+        monkeypatch.setattr(plan_module, "_planned", again)
+        return keep(program, robot, problem, segments, steps)
+
+    monkeypatch.setattr(plan_module, "_keep_joint_speeds", unchanged)
+    plan = plan_program(load_program(_with_duration(tmp_path, 1.2)))
+    assert len(rounds) == plan_module.STALLED_ROUNDS < plan_module.SPEED_ROUNDS
+    assert all(r[0] is not None for r in rounds)  # each round asked rows of the segment
+    assert plan.segments[0].reason.value == "joint-limits" and plan.problem.rows in (None, (None,))
 
 
 def test_a_segment_shorter_than_any_law_allows_keeps_its_joint_speed_finding(tmp_path):
