@@ -26,7 +26,7 @@ from .plan import Plan, plan_prepared, prepare
 from .program import load_program
 from .program.units import SI, Quantity, Units, shown_in
 from .robot import Robot
-from .threshold import boundary, quote
+from .threshold import boundary, crossing, quote
 from .verify import branch_geometry, cart_columns
 
 #: Smallest singular value of the arm Jacobian below which a warning is given.
@@ -435,8 +435,13 @@ def _limit_hints(plan: Plan, j: int) -> list[str]:
     return out
 
 
-#: Bisection steps of the least duration (the answer is within 2^-n of the first bracket).
-DURATION_BISECTIONS = 10
+#: The least duration's trials (:func:`.threshold.crossing`) end once it is known within this share
+#: of itself, or after DURATION_TRIALS trials.
+DURATION_TOLERANCE = 1e-3
+DURATION_TRIALS = 10
+#: The least excess over 1 [1] counted for a trial refused on a joint's speed, so that it is on the
+#: failing side of zero even where its peak rounds to its limit.
+FAILS_BY = 1e-9
 
 
 def _band_hints(plan: Plan, j: int, reason: Reason) -> list[str]:
@@ -526,35 +531,41 @@ def _least_duration(plan: Plan, j: int) -> float | None:
     """The least duration [s] of segment ``j`` with which it plans (its joints keep their speed limits).
 
     Joint speeds scale like 1 / duration along a fixed path, so the overshoot gives the first
-    bracket; a longer segment also changes the cart law, so every trial is planned.
+    bracket, and the trials' speeds over their limits steer the search (:func:`.threshold.crossing`);
+    a longer segment also changes the cart law, so every trial is planned.
     """
     from .plan import plan_prepared, prepare
 
     program = plan.program
 
-    def passes(duration: float) -> bool | None:
+    def excess(duration: float) -> float | None:
+        """The segment's peak joint speed over its limit, less 1 (<= 0: it plans); None when it is
+        refused for another reason than a joint's speed."""
         waypoints = list(program.waypoints)
         waypoints[j + 1] = waypoints[j + 1].model_copy(update={"duration": duration})
         changed = program.model_copy(update={"waypoints": tuple(waypoints)})
         changed._source = program.source
         robot, motions = prepare(changed)
         seg = plan_prepared(changed, robot, motions, "corridor").segments[j]
-        return True if seg.ok else (False if seg.reason == Reason.JOINT_LIMITS else None)
+        if not (seg.ok or seg.reason == Reason.JOINT_LIMITS) or seg.measurement is None:
+            return None
+        over = seg.measurement.max_joint_speed_ratio - 1.0
+        return min(over, 0.0) if seg.ok else max(over, FAILS_BY)
 
     duration, measured = program.waypoints[j + 1].duration, plan.segments[j].measurement
     assert duration is not None and measured is not None  # a later waypoint's; a segment too fast was measured
-    low = float(duration)
+    low, at_low = float(duration), max(measured.max_joint_speed_ratio - 1.0, FAILS_BY)
     high = low * measured.max_joint_speed_ratio * 1.02
     for _ in range(6):
-        verdict = passes(high)
-        if verdict is None:
+        at_high = excess(high)
+        if at_high is None:
             return None
-        if verdict:
+        if at_high <= 0:
             break
-        low, high = high, high * 1.5
+        low, at_low, high = high, at_high, high * 1.5
     else:
         return None
-    return boundary(passes, high, low, DURATION_BISECTIONS)
+    return crossing(excess, high, low, at_high, at_low, DURATION_TOLERANCE, DURATION_TRIALS)
 
 
 def _side_range(plan: Plan, reg: Region, k: int, side: int, rail: tuple[float, float]) -> str:
