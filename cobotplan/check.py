@@ -367,14 +367,15 @@ _LAWS: ContextVar[dict | None] = ContextVar("cobotplan_check_laws", default=None
 
 
 def _law(plan: Plan, **changes) -> CartLaw:
-    """The corridor law of the plan's problem with ``changes`` (``clearance=``, ``velocity_limits=`` ...)."""
+    """The corridor law of the plan's problem with ``changes`` (``clearance=``, ``velocity_limits=`` ...),
+    its cart-limits findings not explained (the hints read only a finding's reason)."""
     problem = plan.problem
     assert problem is not None
     laws = _LAWS.get()
     key = tuple(sorted(changes.items()))
     if laws is not None and key in laws:
         return laws[key]
-    law = solve_cart(problem.replace(**changes), "corridor")
+    law = solve_cart(problem.replace(explain=False, **changes), "corridor")
     if laws is not None:
         laws[key] = law
     return law

@@ -357,6 +357,25 @@ def test_a_slow_y_axis_is_named(ur10):
     check_law(passing, law)
 
 
+def test_a_finding_not_explained_keeps_its_reason_without_the_search_that_names_the_limit(ur10, monkeypatch):
+    """explain=False (check's hint searches): the slow y axis's segment is still refused on cart-limits,
+    with the generic message instead of the axis's name, and no convex program of the search that
+    names it is solved."""
+    import cobotplan.cart.planar as planar
+
+    searched = []
+    feasible = planar._feasible
+    monkeypatch.setattr(planar, "_feasible", lambda *args: searched.append(1) or feasible(*args))
+    case = overtake(ur10, "near", ((0.0, 2.0), (-0.5, 0.5)), velocity=(0.3, 0.02), duration=6.0)
+    explained = solve(case.problem)
+    assert searched
+    searched.clear()
+    found = solve(case.problem.replace(explain=False)).segments[0]
+    assert isinstance(found, Finding) and found.reason == explained.segments[0].reason == Reason.CART_LIMITS
+    assert "needs more" not in found.message and "no base law within" in found.message
+    assert not searched
+
+
 def test_multi_segment_program_is_continuous_and_rests_only_where_the_flange_rests(ur10):
     """Two segments, the second carrying the arm on along x with its joints fixed: position and speed
     continuous at the interior waypoint (the flange moves through it), at rest at the program's ends

@@ -1211,7 +1211,8 @@ def _plan(problem: CartProblem, elbow: list[bool]) -> tuple[list[SegmentLaw | Fi
                 spacing /= 2
             assert solved is not None and data is not None
             if solved.spline is None:
-                finding = _limits_finding(problem, run, data, velocity, acceleration)
+                finding = (_limits_finding(problem, run, data, velocity, acceleration) if problem.explain
+                           else _generic_limits(problem, run[0]))
                 for j in run:
                     out[j] = dataclasses.replace(finding, segment=problem.motions[j].index)
                 # try passing the run's resting ends moving (the one-axis corridor's trials)

@@ -121,6 +121,8 @@ class CartProblem:
             speed. A limit far above what the motion needs (25 m/s over a 0.02 s sample is half
             a metre) can pad every law away; :func:`.solve` then plans loose, and the corridor's
             check between samples widens the padding where the law moves faster after all.
+        explain: A two-axis cart-limits finding names the limit that stops the law (a search of
+            convex programs); False: the reason alone (check's hint searches read only it).
     """
 
     robot: Robot
@@ -137,6 +139,7 @@ class CartProblem:
     turns: tuple[int | None, ...] | None = None
     rows: tuple[LawRows | None, ...] | None = None
     loose: bool = False
+    explain: bool = True
 
     @property
     def axes(self) -> int:
