@@ -29,8 +29,8 @@ from .motion import DegenerateArc, SegmentMotion, reversed_half_turn, segment_mo
 from .program import METHODS, Program
 from .program.units import say, shown_in
 from .robot import Robot, check_against_robot, robot_for
-from .speeds import MAX_TRUST_RADIUS, SPEED_MARGIN, TRUST_RADIUS, aimed, joint_speed_rows
-from .verify import Bounds, Measurement, findings, measure
+from .speeds import MAX_TRUST_RADIUS, SPEED_MARGIN, TRUST_RADIUS, aimed, joint_speed_rows, speed_between_rows
+from .verify import Bounds, Measurement, findings, measure, over_one
 
 DEFAULT_METHOD = METHODS[0]
 #: Times the corridor is planned again with more clearance when a joint is too fast.
@@ -498,7 +498,26 @@ def _plan_prepared(program: Program, robot: Robot, motions: list[SegmentMotion],
                 trajectory = None
     return Plan(program, robot, method, tuple(segments), trajectory, time.perf_counter() - started, rate, problem,
                 tuple(speed_jumps(robot, segments)
-                      + (passing_rests(program, segments) if method == DEFAULT_METHOD else [])))
+                      + (passing_rests(program, segments) if method == DEFAULT_METHOD else [])
+                      + fast_between_rows(robot, segments)))
+
+
+def fast_between_rows(robot: Robot, segments: list[SegmentPlan]) -> list[tuple[int, str]]:
+    """Warnings where a joint of a segment that plans, within 1 % of its speed limit at the rows
+    (above :data:`SETTLED`), goes over it between them (:func:`.speeds.speed_between_rows`): the
+    CSV keeps the limit at its rows, a controller that follows the path more finely does not."""
+    out = []
+    for seg in segments:
+        m = seg.measurement
+        if not seg.ok or m is None or seg.cart is None or m.max_joint_speed_ratio <= SETTLED:
+            continue
+        ratio, joint, t = speed_between_rows(robot, seg.motion, seg.cart)
+        if ratio > 1.0 + SPEED_SLACK:
+            out.append((seg.motion.index, f"between rows, at t = {t:.3f} s, {robot.joint_names[joint]} moves at "
+                        f"{over_one(ratio)} times its speed limit (within it at the rows): a controller that "
+                        "samples the path more finely than planner.step can exceed it ('plan --rate' then refuses "
+                        f"it); lengthen the segment to '{seg.motion.end_name}' a little"))
+    return out
 
 
 #: Cart speed [m/s] at a waypoint above which the cart passes it moving.

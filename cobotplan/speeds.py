@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cart import LawRows
-from .ik import joint_rates
+from .cart import LawRows, SegmentLaw
+from .ik import BaseTargets, joint_rates
+from .ik import solve as solve_ik
 from .motion import SegmentMotion
 from .robot import Robot
 
@@ -89,3 +90,22 @@ def joint_speed_rows(robot: Robot, motion: SegmentMotion, arm: np.ndarray, cart:
         lo.append(offset - bound)  # the linear part's constant, moved over
         hi.append(offset + bound)
     return LawRows(*(np.concatenate(a) for a in (pairs, weights, lo, hi)))
+
+
+def speed_between_rows(robot: Robot, motion: SegmentMotion, law: SegmentLaw) -> tuple[float, int, float]:
+    """The arm's fastest joint speed, over its limit, at the planner's rows and halfway between them:
+    (ratio, joint, time [s]). The IK is tracked from the taught start over both, and each joint's
+    speed is its instantaneous rate (:func:`cobotplan.ik.joint_rates`) under the flange's motion law
+    and the cart's law. (The rows' own speeds are their differences over their intervals, which a
+    peak between rows can exceed.)"""
+    t = motion.times
+    times = np.empty(2 * len(t) - 1)
+    times[0::2], times[1::2] = t, 0.5 * (t[:-1] + t[1:])
+    cart, cart_rate = law.at(times)
+    positions, rotations = motion.pose_at(times)
+    linear, angular = motion.velocity_at(times)
+    ik = solve_ik(robot, BaseTargets(robot, positions, rotations, cart), motion.arm_start)
+    ratios = np.abs(joint_rates(robot, ik.joints, rotations, linear, angular, cart_rate)) / robot.velocity_limit
+    ratios = np.nan_to_num(ratios, nan=0.0)  # a pose the IK did not reach: the rows' own checks find it
+    at, joint = np.unravel_index(int(np.argmax(ratios)), ratios.shape)
+    return float(ratios[at, joint]), int(joint), float(times[at])

@@ -601,6 +601,11 @@ def _tcp_law(motion: SegmentMotion, times: np.ndarray, flange_positions: np.ndar
     return positions
 
 
+def over_one(ratio: float) -> str:
+    """A ratio over 1 to the digits that show it over 1 (1.004 is not "1.00")."""
+    return f"{ratio:.{2 if round(ratio, 2) > 1 else 4}f}"
+
+
 def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion, method: str,
              finer: str = "use a smaller planner.step") -> list[Finding]:
     """Every bound the measured rows break, as findings of segment ``m.segment``.
@@ -644,9 +649,8 @@ def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion
             add(Reason.CART_LIMITS, f"{who} accelerates at {say(m.cart_accelerations[i], 'acceleration', '.4f')} "
                 f"at t = {when:.3f} s, over {limit} = {say(amax, 'acceleration')}", when)
     if m.max_joint_speed_ratio > 1 + SPEED_SLACK:
-        ratio = m.max_joint_speed_ratio  # to the digits that show it over 1 (1.004 is not "1.00 times")
-        add(Reason.JOINT_LIMITS, f"{m.fastest_joint} moves at {ratio:.{2 if round(ratio, 2) > 1 else 4}f} times "
-            "its speed limit")
+        add(Reason.JOINT_LIMITS, f"{m.fastest_joint} moves at {over_one(m.max_joint_speed_ratio)} times its speed "
+            "limit")
     outside = (arm < robot.lower - JOINT_LIMIT_SLACK) | (arm > robot.upper + JOINT_LIMIT_SLACK)  # NaN: inside
     if np.any(outside):
         # per joint out, how far [rad] its rows go beyond its limits (a column at a time: 10^6 rows stay lean)

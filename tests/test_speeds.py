@@ -103,6 +103,28 @@ def test_a_crossing_that_sheds_half_its_excess_a_round_plans(tmp_path, monkeypat
     assert "wrist_3_joint moves at 1.84 times its speed limit" in _without_rows(FAST_CROSS, tmp_path, monkeypatch)
 
 
+def test_a_joint_over_its_limit_between_rows_is_warned_of_and_a_finer_rate_agrees(tmp_path):
+    """fast_cross plans with wrist_3_joint at 0.998 of its limit at the rows; halfway between two of
+    them it goes over (IK and joint rates there), which plan warns of. Resampled at 1000 Hz (the
+    rate's own IK, its rows measured by their differences) the plan is refused on a joint's speed at
+    the warned ratio, within 1e-3. fast_turn (0.98 at the rows) is not warned of, and plans at 1000 Hz."""
+    import re
+
+    plan = plan_program(load_program(FAST_CROSS))
+    assert plan.ok
+    warned = [w for _, w in plan.warnings if w.startswith("between rows, at t = ")]
+    assert len(warned) == 1 and "wrist_3_joint moves at " in warned[0]
+    assert warned[0].endswith("lengthen the segment to 'B' a little")
+    ratio = float(re.search(r"moves at ([0-9.]+) times", warned[0]).group(1))
+    assert 1.0 < ratio < 1.01
+    fine = plan_program(load_program(FAST_CROSS), rate_hz=1000.0)
+    assert not fine.ok and fine.rate is not None
+    peak = max(m.max_joint_speed_ratio for m in fine.rate.measurements)
+    assert peak == pytest.approx(ratio, abs=1e-3)
+    turn = plan_program(load_program(FAST_TURN), rate_hz=1000.0)
+    assert turn.ok and not [w for _, w in turn.warnings if w.startswith("between rows")]
+
+
 def test_the_rounds_end_once_they_stop_improving(tmp_path, monkeypatch):
     """Rounds that find a law no better than the best plan so far (here: each round's law is the one
     from before the rounds) end after STALLED_ROUNDS of them, not at SPEED_ROUNDS, and the plan kept
