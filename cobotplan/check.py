@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .bounds import SPEED_SLACK
 from .cart import CartLaw, planar
 from .cart import solve as solve_cart
 from .cart.region import ABOVE, BELOW, Region, max_radius
@@ -22,11 +23,11 @@ from .errors import InputError
 from .findings import Finding, Reason
 from .ik import base_targets, solve
 from .motion import SegmentMotion
-from .plan import Plan, plan_prepared, prepare
+from .plan import Plan, SegmentPlan, between_rows, plan_prepared, prepare
 from .program import load_program
 from .program.units import SI, Quantity, Units, shown_in
 from .robot import Robot
-from .threshold import boundary, crossing, quote
+from .threshold import boundary, quote
 from .verify import branch_geometry, cart_columns
 
 #: Smallest singular value of the arm Jacobian below which a warning is given.
@@ -177,7 +178,12 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
     assert problem is not None
     reason = result.reason
     if reason is None:
-        return []
+        duration = _least_duration(plan, j)  # None unless a joint goes over its limit between rows
+        if duration is None:
+            return []
+        return [f"lengthen the segment to '{result.motion.end_name}' to at least duration: "
+                f"{quote(duration, 4, up=True, significant=True)} s (the joints then stay within their speed "
+                "limits between rows too)"]
     motion = result.motion
     reg, rail = problem.regions[j], problem.rail
     cart_start, cart_end = float(motion.q_start[0]), float(motion.q_end[0])
@@ -238,8 +244,7 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
     elif reason == Reason.UNREACHABLE:
         out.append(f"re-teach the waypoints so the path between '{a}' and '{b}' stays inside the arm's reach")
     elif reason == Reason.JOINT_LIMITS:
-        speed = result.measurement is not None and result.measurement.max_joint_speed_ratio > 1.0
-        duration = _least_duration(plan, j) if speed else None
+        duration = _least_duration(plan, j)
         if duration is not None:
             least = quote(duration, 4, up=True, significant=True)
             assert result.measurement is not None  # a segment too fast was measured
@@ -436,13 +441,10 @@ def _limit_hints(plan: Plan, j: int) -> list[str]:
     return out
 
 
-#: The least duration's trials (:func:`.threshold.crossing`) end once it is known within this share
-#: of itself, or after DURATION_TRIALS trials.
+#: The least duration is bisected until known within this share of itself, in at most
+#: DURATION_BISECTIONS steps (the first bracket is at most a few tens of percent wide).
 DURATION_TOLERANCE = 1e-3
-DURATION_TRIALS = 10
-#: The least excess over 1 [1] counted for a trial refused on a joint's speed, so that it is on the
-#: failing side of zero even where its peak rounds to its limit.
-FAILS_BY = 1e-9
+DURATION_BISECTIONS = 10
 
 
 def _band_hints(plan: Plan, j: int, reason: Reason) -> list[str]:
@@ -528,45 +530,64 @@ def _largest_band(plan: Plan, j: int, key: str) -> float | None:
     return boundary(lambda band: _passes(plan, j, **{key: band}), low, high, HINT_BISECTIONS)
 
 
+def _speed_excess(robot: Robot, seg: SegmentPlan) -> float | None:
+    """A segment's fastest joint speed over its limit, less 1, at its rows and halfway between them
+    (:func:`.plan.between_rows`): <= 0 when it plans and keeps its joints within their limits there;
+    None when it is refused for another reason than a joint's speed (a joint's position among them)."""
+    m = seg.measurement
+    if m is None or not math.isfinite(m.max_joint_speed_ratio):
+        return None
+    if seg.ok:
+        between = between_rows(robot, seg)
+        peak = max(m.max_joint_speed_ratio, 0.0 if between is None else float(between[0].max()))
+        return peak - 1.0 if peak > 1.0 + SPEED_SLACK else min(peak - 1.0, 0.0)
+    if seg.reason != Reason.JOINT_LIMITS or m.max_joint_speed_ratio <= 1.0 + SPEED_SLACK:
+        return None
+    return m.max_joint_speed_ratio - 1.0
+
+
 def _least_duration(plan: Plan, j: int) -> float | None:
-    """The least duration [s] of segment ``j`` with which it plans (its joints keep their speed limits).
+    """The least duration [s] of segment ``j`` with which it plans and keeps its joints within their
+    speed limits at the rows and between them (:func:`_speed_excess`).
 
     Joint speeds scale like 1 / duration along a fixed path, so the overshoot gives the first
-    bracket, and the trials' speeds over their limits steer the search (:func:`.threshold.crossing`);
-    a longer segment also changes the cart law, so every trial is planned.
+    bracket; a longer segment also changes the cart law, so every trial is planned. Near the least
+    duration the trials' speeds jump (the rows aim 2 % below the limits), so it is bisected, a trial
+    that cannot tell counting as failing.
     """
     from .plan import plan_prepared, prepare
 
     program = plan.program
 
     def excess(duration: float) -> float | None:
-        """The segment's peak joint speed over its limit, less 1 (<= 0: it plans); None when it is
-        refused for another reason than a joint's speed."""
         waypoints = list(program.waypoints)
         waypoints[j + 1] = waypoints[j + 1].model_copy(update={"duration": duration})
         changed = program.model_copy(update={"waypoints": tuple(waypoints)})
         changed._source = program.source
         robot, motions = prepare(changed)
-        seg = plan_prepared(changed, robot, motions, "corridor").segments[j]
-        if not (seg.ok or seg.reason == Reason.JOINT_LIMITS) or seg.measurement is None:
-            return None
-        over = seg.measurement.max_joint_speed_ratio - 1.0
-        return min(over, 0.0) if seg.ok else max(over, FAILS_BY)
+        return _speed_excess(robot, plan_prepared(changed, robot, motions, "corridor").segments[j])
 
-    duration, measured = program.waypoints[j + 1].duration, plan.segments[j].measurement
-    assert duration is not None and measured is not None  # a later waypoint's; a segment too fast was measured
-    low, at_low = float(duration), max(measured.max_joint_speed_ratio - 1.0, FAILS_BY)
-    high = low * measured.max_joint_speed_ratio * 1.02
+    def passes(duration: float) -> bool:
+        found = excess(duration)
+        return found is not None and found <= 0
+
+    duration, over = program.waypoints[j + 1].duration, _speed_excess(plan.robot, plan.segments[j])
+    assert duration is not None  # a later waypoint's
+    if over is None or over <= 0:
+        return None
+    low = float(duration)
+    high = low * (1.0 + over) * 1.02
     for _ in range(6):
         at_high = excess(high)
         if at_high is None:
             return None
         if at_high <= 0:
             break
-        low, at_low, high = high, at_high, high * 1.5
+        low, high = high, high * 1.5
     else:
         return None
-    return crossing(excess, high, low, at_high, at_low, DURATION_TOLERANCE, DURATION_TRIALS)
+    steps = min(DURATION_BISECTIONS, max(1, math.ceil(math.log2((high - low) / (DURATION_TOLERANCE * low)))))
+    return boundary(passes, high, low, steps)
 
 
 def _side_range(plan: Plan, reg: Region, k: int, side: int, rail: tuple[float, float]) -> str:

@@ -29,7 +29,15 @@ from .motion import DegenerateArc, SegmentMotion, reversed_half_turn, segment_mo
 from .program import METHODS, Program
 from .program.units import say, shown_in
 from .robot import Robot, check_against_robot, robot_for
-from .speeds import MAX_TRUST_RADIUS, SPEED_MARGIN, TRUST_RADIUS, aimed, joint_speed_rows, speed_between_rows
+from .speeds import (
+    MAX_TRUST_RADIUS,
+    NEAR_LIMIT,
+    SPEED_MARGIN,
+    TRUST_RADIUS,
+    aimed,
+    joint_speed_rows,
+    speed_between_rows,
+)
 from .verify import Bounds, Measurement, findings, measure, over_one
 
 DEFAULT_METHOD = METHODS[0]
@@ -502,21 +510,35 @@ def _plan_prepared(program: Program, robot: Robot, motions: list[SegmentMotion],
                       + fast_between_rows(robot, segments)))
 
 
+def between_rows(robot: Robot, seg: SegmentPlan) -> tuple[np.ndarray, float] | None:
+    """:func:`.speeds.speed_between_rows` of a segment that plans with a joint at :data:`.speeds.NEAR_LIMIT`
+    of its speed limit or more at the rows and whose arm the IK follows (not the cart method's own);
+    else None."""
+    m, law = seg.measurement, seg.cart
+    if not seg.ok or m is None or law is None or law.arm is not None or m.max_joint_speed_ratio < NEAR_LIMIT:
+        return None
+    assert seg.joints is not None  # a segment that plans has its rows
+    return speed_between_rows(robot, seg.motion, law, seg.joints[:, seg.motion.axes:])
+
+
 def fast_between_rows(robot: Robot, segments: list[SegmentPlan]) -> list[tuple[int, str]]:
-    """Warnings where a joint of a segment that plans, within 1 % of its speed limit at the rows
-    (above :data:`SETTLED`), goes over it between them (:func:`.speeds.speed_between_rows`): the
-    CSV keeps the limit at its rows, a controller that follows the path more finely does not."""
+    """Warnings where the joints of a segment that plans go over their speed limits between rows
+    (:func:`between_rows`): the CSV keeps the limits at its rows, a controller that follows the path
+    more finely does not."""
     out = []
     for seg in segments:
-        m = seg.measurement
-        if not seg.ok or m is None or seg.cart is None or m.max_joint_speed_ratio <= SETTLED:
+        found = between_rows(robot, seg)
+        if found is None or found[0].max() <= 1.0 + SPEED_SLACK:
             continue
-        ratio, joint, t = speed_between_rows(robot, seg.motion, seg.cart)
-        if ratio > 1.0 + SPEED_SLACK:
-            out.append((seg.motion.index, f"between rows, at t = {t:.3f} s, {robot.joint_names[joint]} moves at "
-                        f"{over_one(ratio)} times its speed limit (within it at the rows): a controller that "
-                        "samples the path more finely than planner.step can exceed it ('plan --rate' then refuses "
-                        f"it); lengthen the segment to '{seg.motion.end_name}' a little"))
+        peaks, t = found
+        over = [robot.joint_names[k] for k in np.flatnonzero(peaks > 1.0 + SPEED_SLACK)]
+        who, them = (f"{over[0]} goes over its speed limit", "it") if len(over) == 1 else \
+            (f"{', '.join(over[:-1])} and {over[-1]} go over their speed limits", "them")
+        out.append((seg.motion.index, f"between rows {who}, up to {over_one(float(peaks.max()))} times at "
+                    f"t = {t:.3f} s (within {them} at the rows): a controller sampling the path more finely than "
+                    "planner.step meets that, and 'plan --rate' or 'export' at such a rate (500 Hz, say) can refuse "
+                    f"it; 'cobotplan check' gives the least duration of the segment to '{seg.motion.end_name}' that "
+                    f"keeps {them} within"))
     return out
 
 

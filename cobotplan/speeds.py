@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 from .cart import LawRows, SegmentLaw
-from .ik import BaseTargets, joint_rates
-from .ik import solve as solve_ik
+from .cart.spline import HermiteSpline
+from .ik import joint_rates
 from .motion import SegmentMotion
 from .robot import Robot
 
@@ -36,6 +36,9 @@ TRUST_RADIUS = 0.1
 MAX_TRUST_RADIUS = 0.4
 #: Joints whose peak speed on the segment is below this fraction of their limit get no rows.
 WATCHED = 0.5
+#: A segment with a joint at this fraction of its limit at the rows or more is measured between them
+#: too (:func:`speed_between_rows`: peaks there have been seen 1.7 % above the rows').
+NEAR_LIMIT = 0.9
 
 
 def aimed(ratio: float, reach: float) -> float:
@@ -92,20 +95,16 @@ def joint_speed_rows(robot: Robot, motion: SegmentMotion, arm: np.ndarray, cart:
     return LawRows(*(np.concatenate(a) for a in (pairs, weights, lo, hi)))
 
 
-def speed_between_rows(robot: Robot, motion: SegmentMotion, law: SegmentLaw) -> tuple[float, int, float]:
-    """The arm's fastest joint speed, over its limit, at the planner's rows and halfway between them:
-    (ratio, joint, time [s]). The IK is tracked from the taught start over both, and each joint's
-    speed is its instantaneous rate (:func:`cobotplan.ik.joint_rates`) under the flange's motion law
-    and the cart's law. (The rows' own speeds are their differences over their intervals, which a
-    peak between rows can exceed.)"""
+def speed_between_rows(robot: Robot, motion: SegmentMotion, law: SegmentLaw, arm: np.ndarray
+                       ) -> tuple[np.ndarray, float]:
+    """Each arm joint's fastest speed between the planner's rows, over its limit (6,), and the time [s]
+    of the fastest: the peak of the cubic Hermite through the rows' joints ``arm`` (n + 1, 6) [rad]
+    and their instantaneous rates there (:func:`cobotplan.ik.joint_rates` under the flange's motion
+    law and the cart's law). Any controller's samples of the path move no faster (the rows' own
+    speeds are their differences over their intervals, which such a peak can exceed)."""
     t = motion.times
-    times = np.empty(2 * len(t) - 1)
-    times[0::2], times[1::2] = t, 0.5 * (t[:-1] + t[1:])
-    cart, cart_rate = law.at(times)
-    positions, rotations = motion.pose_at(times)
-    linear, angular = motion.velocity_at(times)
-    ik = solve_ik(robot, BaseTargets(robot, positions, rotations, cart), motion.arm_start)
-    ratios = np.abs(joint_rates(robot, ik.joints, rotations, linear, angular, cart_rate)) / robot.velocity_limit
-    ratios = np.nan_to_num(ratios, nan=0.0)  # a pose the IK did not reach: the rows' own checks find it
-    at, joint = np.unravel_index(int(np.argmax(ratios)), ratios.shape)
-    return float(ratios[at, joint]), int(joint), float(times[at])
+    linear, angular = motion.velocity_at(t)
+    rates = joint_rates(robot, arm, motion.rotations, linear, angular, law.at(t)[1])
+    peaks = [HermiteSpline(t, arm[:, k], rates[:, k]).peak_speed() for k in range(6)]
+    ratios = np.array([speed for speed, _ in peaks]) / robot.velocity_limit
+    return ratios, peaks[int(np.argmax(ratios))][1]

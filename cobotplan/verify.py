@@ -35,6 +35,7 @@ from .program import Program
 from .program.units import say, say_span
 from .robot import Robot
 from .robot.model import VECTORISED_ROWS
+from .threshold import quote
 
 
 @dataclass(frozen=True)
@@ -602,8 +603,9 @@ def _tcp_law(motion: SegmentMotion, times: np.ndarray, flange_positions: np.ndar
 
 
 def over_one(ratio: float) -> str:
-    """A ratio over 1 to the digits that show it over 1 (1.004 is not "1.00")."""
-    return f"{ratio:.{2 if round(ratio, 2) > 1 else 4}f}"
+    """A ratio over 1 to the digits that show it over 1: two decimals, or four rounded up (1.004 is not
+    "1.00", nor 1.00004 "1.0000")."""
+    return f"{ratio:.2f}" if round(ratio, 2) > 1 else quote(ratio, 4, up=True)
 
 
 def findings(m: Measurement, bounds: Bounds, robot: Robot, motion: SegmentMotion, method: str,

@@ -91,3 +91,18 @@ def test_values_are_the_hermite_form_and_exact_at_the_knots():
     assert np.array_equal(x[-len(knots):], values) and np.array_equal(v[-len(knots):], slopes)
     outside = np.array([knots[0] - 0.1, knots[-1] + 0.1])  # clamped to the end pieces' ends
     assert np.allclose(spline.value(outside), values[[0, -1]], atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_peak_speed_is_the_largest_speed_on_a_dense_grid(seed):
+    """peak_speed against a brute-force grid of 20001 times: at least every sampled |ẋ| and no more than
+    one grid step's change above their largest, and |ẋ| at the time it names is the peak."""
+    rng = np.random.default_rng(seed)
+    knots = np.cumsum(rng.uniform(0.05, 0.3, 12))
+    spline = HermiteSpline(knots, rng.normal(size=12), rng.normal(scale=3.0, size=12))
+    peak, when = spline.peak_speed()
+    t = np.linspace(knots[0], knots[-1], 20001)
+    speed = np.abs(spline.at(t)[1])
+    assert peak >= speed.max() - 1e-12
+    assert abs(spline.at(np.array([when]))[1][0]) == pytest.approx(peak, abs=1e-12)
+    assert peak - speed.max() <= 1e-7 * max(1.0, peak) + np.abs(np.diff(speed)).max()

@@ -103,26 +103,54 @@ def test_a_crossing_that_sheds_half_its_excess_a_round_plans(tmp_path, monkeypat
     assert "wrist_3_joint moves at 1.84 times its speed limit" in _without_rows(FAST_CROSS, tmp_path, monkeypatch)
 
 
-def test_a_joint_over_its_limit_between_rows_is_warned_of_and_a_finer_rate_agrees(tmp_path):
-    """fast_cross plans with wrist_3_joint at 0.998 of its limit at the rows; halfway between two of
-    them it goes over (IK and joint rates there), which plan warns of. Resampled at 1000 Hz (the
-    rate's own IK, its rows measured by their differences) the plan is refused on a joint's speed at
-    the warned ratio, within 1e-3. fast_turn (0.98 at the rows) is not warned of, and plans at 1000 Hz."""
+def _between_rows_warning(plan) -> float | None:
+    """The peak ratio a plan's between-rows warning quotes, or None without one."""
     import re
 
-    plan = plan_program(load_program(FAST_CROSS))
-    assert plan.ok
-    warned = [w for _, w in plan.warnings if w.startswith("between rows, at t = ")]
-    assert len(warned) == 1 and "wrist_3_joint moves at " in warned[0]
-    assert warned[0].endswith("lengthen the segment to 'B' a little")
-    ratio = float(re.search(r"moves at ([0-9.]+) times", warned[0]).group(1))
-    assert 1.0 < ratio < 1.01
-    fine = plan_program(load_program(FAST_CROSS), rate_hz=1000.0)
+    warned = [w for _, w in plan.warnings if w.startswith("between rows ")]
+    assert len(warned) <= 1
+    return float(re.search(r"up to ([0-9.]+) times", warned[0]).group(1)) if warned else None
+
+
+@pytest.mark.parametrize("duration, rows_below", [(0.94, 1.0), (0.946, plan_module.SETTLED)])
+def test_joints_over_their_limits_between_rows_are_warned_of_and_a_finer_rate_agrees(tmp_path, duration,
+                                                                                       rows_below):
+    """fast_cross plans with its joints within their limits at the rows (at 0.94 s within 1 % of them,
+    at 0.946 s farther); between rows they go over, which plan warns of. Resampled at 1000 Hz (the
+    rate's own IK, its rows measured by their differences) the plan is refused on a joint's speed at
+    the ratio warned of (its figure unrounded), within 2e-4. fast_turn (0.98 at the rows, measured between them too) is
+    not warned of, and plans at 1000 Hz."""
+    path = tmp_path / "fast_cross.yaml"
+    path.write_text(FAST_CROSS.read_text().replace("duration: 0.94", f"duration: {duration}"))
+    plan = plan_program(load_program(path))
+    assert plan.ok and max(s.measurement.max_joint_speed_ratio for s in plan.segments) <= rows_below
+    assert _between_rows_warning(plan) is not None
+    ratio = float(plan_module.between_rows(plan.robot, plan.segments[0])[0].max())
+    assert 1.0 < ratio < 1.02
+    fine = plan_program(load_program(path), rate_hz=1000.0)
     assert not fine.ok and fine.rate is not None
-    peak = max(m.max_joint_speed_ratio for m in fine.rate.measurements)
-    assert peak == pytest.approx(ratio, abs=1e-3)
+    assert max(m.max_joint_speed_ratio for m in fine.rate.measurements) == pytest.approx(ratio, abs=2e-4)
     turn = plan_program(load_program(FAST_TURN), rate_hz=1000.0)
-    assert turn.ok and not [w for _, w in turn.warnings if w.startswith("between rows")]
+    assert turn.ok and _between_rows_warning(turn) is None
+
+
+def test_check_s_least_duration_keeps_the_joints_within_between_rows_too(tmp_path):
+    """check on fast_cross (feasible, warned of between rows): a hint with the least duration; at that
+    duration the plan has no warning, and at 1000 Hz it plans."""
+    import json
+    import re
+
+    result = runner.invoke(app, ["check", str(FAST_CROSS), "--json"])
+    assert result.exit_code == 0
+    seg = json.loads(result.stdout)["programs"][0]["segments"][0]
+    hint = next(h for h in seg["hints"] if h.startswith("lengthen the segment to 'B' to at least duration: "))
+    assert hint.endswith("s (the joints then stay within their speed limits between rows too)")
+    least = float(re.search(r"duration: ([0-9.]+) s", hint).group(1))
+    assert 0.94 < least < 0.96
+    path = tmp_path / "fast_cross_least.yaml"
+    path.write_text(FAST_CROSS.read_text().replace("duration: 0.94", f"duration: {least}"))
+    assert _between_rows_warning(plan_program(load_program(path))) is None
+    assert plan_program(load_program(path), rate_hz=1000.0).ok
 
 
 def test_the_rounds_end_once_they_stop_improving(tmp_path, monkeypatch):
@@ -281,6 +309,7 @@ def test_check_s_least_duration_for_a_segment_too_fast_plans(tmp_path):
     assert hint.endswith("or re-teach the waypoints farther from joint 1's axis")  # joint 1 is the fast one
     assert 1.4 < least < 1.8
     _planned_rows(_with_duration(tmp_path, least), tmp_path)
+    assert _between_rows_warning(plan_program(load_program(_with_duration(tmp_path, least)))) is None
     assert runner.invoke(app, ["check", str(FAST_TURN)]).exit_code == 0
 
 

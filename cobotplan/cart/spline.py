@@ -104,6 +104,18 @@ class HermiteSpline:
         i, u, h = self._pieces(t)
         return self._combine(i, _basis(u, 2), h) / h**2
 
+    def peak_speed(self) -> tuple[float, float]:
+        """The largest |ẋ| [m/s] over the knots' span, and its time [s]: per piece ẋ is a quadratic in u,
+        largest at an end or at its vertex."""
+        c0, c1, c2, c3 = self._power
+        h = np.diff(self.knots)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            vertex = np.where(c3 != 0.0, -c2 / (3.0 * c3), 0.0)
+        u = np.column_stack([np.zeros_like(h), np.ones_like(h), np.clip(vertex, 0.0, 1.0)])  # (pieces, 3)
+        speed = np.abs((3.0 * c3[:, None] * u + 2.0 * c2[:, None]) * u + c1[:, None]) / h[:, None]
+        piece, at = np.unravel_index(int(np.argmax(speed)), speed.shape)
+        return float(speed[piece, at]), float(self.knots[piece] + u[piece, at] * h[piece])
+
 
 def unknown_count(knots: np.ndarray) -> int:
     """Unknowns of a spline on ``knots``: a value and a slope per knot."""
