@@ -181,9 +181,9 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
         duration = _least_duration(plan, j)  # None unless a joint goes over its limit between rows
         if duration is None:
             return []
-        return [f"lengthen the segment to '{result.motion.end_name}' to at least duration: "
-                f"{quote(duration, 4, up=True, significant=True)} s (the joints then stay within their speed "
-                "limits between rows too)"]
+        return [f"lengthen the segment to '{result.motion.end_name}': with duration: "
+                f"{quote(duration, 4, up=True, significant=True)} s the joints stay within their speed limits "
+                f"between rows too ({SHORTEST})"]
     motion = result.motion
     reg, rail = problem.regions[j], problem.rail
     cart_start, cart_end = float(motion.q_start[0]), float(motion.q_end[0])
@@ -251,8 +251,8 @@ def _hints(plan: Plan, j: int, r_max: float) -> list[str]:
             fastest = result.measurement.fastest_joint
             other = ("re-teach the waypoints farther from joint 1's axis" if fastest == plan.robot.joint_names[0]
                      else f"re-teach the waypoints so {fastest} need not turn as far")
-            out.append(f"lengthen the segment to '{b}' to at least duration: {least} s (the joints then stay "
-                       f"within their speed limits), or {other}")
+            out.append(f"lengthen the segment to '{b}': with duration: {least} s the joints stay within their "
+                       f"speed limits ({SHORTEST}), or {other}")
         else:
             out.append(f"re-teach '{a}' or '{b}' so the joints stay away from their limits, or lengthen the duration")
     if shrink and reason in (Reason.START_INSIDE, Reason.END_INSIDE, Reason.CROSSING):
@@ -442,9 +442,12 @@ def _limit_hints(plan: Plan, j: int) -> list[str]:
 
 
 #: The least duration is bisected until known within this share of itself, in at most
-#: DURATION_BISECTIONS steps (the first bracket is at most a few tens of percent wide).
+#: DURATION_BISECTIONS steps (enough for a first bracket up to four times as wide as the duration).
 DURATION_TOLERANCE = 1e-3
-DURATION_BISECTIONS = 10
+DURATION_BISECTIONS = 12
+#: What the duration hints say of the duration they quote: near it the law's joint speeds need not
+#: fall steadily as the duration grows (the rounds of :mod:`.speeds` stop where they stop).
+SHORTEST = "the shortest found; near it a longer one may not be, so plan the one you choose"
 
 
 def _band_hints(plan: Plan, j: int, reason: Reason) -> list[str]:
@@ -531,9 +534,10 @@ def _largest_band(plan: Plan, j: int, key: str) -> float | None:
 
 
 def _speed_excess(robot: Robot, seg: SegmentPlan) -> float | None:
-    """A segment's fastest joint speed over its limit, less 1, at its rows and halfway between them
+    """A segment's fastest joint speed over its limit, less 1, at its rows and between them
     (:func:`.plan.between_rows`): <= 0 when it plans and keeps its joints within their limits there;
-    None when it is refused for another reason than a joint's speed (a joint's position among them)."""
+    None when it is refused for another reason than a joint's speed (or on a joint's position with
+    its speeds within their limits)."""
     m = seg.measurement
     if m is None or not math.isfinite(m.max_joint_speed_ratio):
         return None

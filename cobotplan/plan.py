@@ -31,9 +31,9 @@ from .program.units import say, shown_in
 from .robot import Robot, check_against_robot, robot_for
 from .speeds import (
     MAX_TRUST_RADIUS,
-    NEAR_LIMIT,
     SPEED_MARGIN,
     TRUST_RADIUS,
+    WATCHED,
     aimed,
     joint_speed_rows,
     speed_between_rows,
@@ -395,18 +395,24 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
     :data:`STALLED_ROUNDS` of them in a row the rounds end; one that sheds what it asked doubles it
     (up to :data:`.speeds.MAX_TRUST_RADIUS`). The plan kept is the best: fewer segments refused,
     fewer refused for other reasons than a joint's speed, less overshoot, then less speed above
-    :data:`SETTLED` where rows steer; the rounds end once no segment is refused and every steered
-    one is settled. A heuristic: a refusal that remains says this law did not get the joints within
-    their limits, not that none could.
+    :data:`SETTLED` where rows steer, at the rows or between them (:func:`between_rows`); the rounds
+    end once no segment is refused and every steered one is settled. A heuristic: a refusal that
+    remains says this law did not get the joints within their limits, not that none could.
     """
     def score(segs: list[SegmentPlan], steered: list[LawRows | None]) -> tuple[int, int, float, float]:
-        """Refused, refused for other reasons than speed, overshoot; then speed above SETTLED of the
-        segments that pass with rows (``steered``: per segment, its rows or None)."""
+        """Refused, refused for other reasons than speed, overshoot; then speed above SETTLED, at the
+        rows or between them, of the segments that pass with rows (``steered``: per segment, its rows
+        or None)."""
         fast = [s.measurement.max_joint_speed_ratio for s in segs if _too_fast(s) and s.measurement is not None]
         refused = sum(not s.ok for s in segs)
-        close = [max(s.measurement.max_joint_speed_ratio - SETTLED, 0.0) for s, r in zip(segs, steered)
-                 if r is not None and s.ok and s.measurement is not None]
+        close = [max(peak(s) - SETTLED, 0.0) for s, r in zip(segs, steered) if r is not None and s.ok]
         return refused, refused - len(fast), sum(fast), sum(close)
+
+    def peak(seg: SegmentPlan) -> float:
+        """The segment's fastest joint speed over its limit, at the rows or between them."""
+        assert seg.measurement is not None  # a segment that passes was measured
+        found = between_rows(robot, seg)
+        return max(seg.measurement.max_joint_speed_ratio, 0.0 if found is None else float(found[0].max()))
 
     def passing(segs: list[SegmentPlan]) -> set[int]:
         return {k for k, _ in passing_rests(program, segs)}
@@ -511,13 +517,13 @@ def _plan_prepared(program: Program, robot: Robot, motions: list[SegmentMotion],
 
 
 def between_rows(robot: Robot, seg: SegmentPlan) -> tuple[np.ndarray, float] | None:
-    """:func:`.speeds.speed_between_rows` of a segment that plans with a joint at :data:`.speeds.NEAR_LIMIT`
-    of its speed limit or more at the rows and whose arm the IK follows (not the cart method's own);
-    else None."""
+    """:func:`.speeds.speed_between_rows` of a segment whose rows were measured with a joint at
+    :data:`.speeds.WATCHED` of its speed limit or more and whose arm the IK follows (not the cart
+    method's own); else None."""
     m, law = seg.measurement, seg.cart
-    if not seg.ok or m is None or law is None or law.arm is not None or m.max_joint_speed_ratio < NEAR_LIMIT:
+    if m is None or law is None or law.arm is not None or seg.joints is None \
+            or not m.max_joint_speed_ratio >= WATCHED or not np.all(np.isfinite(seg.joints)):
         return None
-    assert seg.joints is not None  # a segment that plans has its rows
     return speed_between_rows(robot, seg.motion, law, seg.joints[:, seg.motion.axes:])
 
 
@@ -527,8 +533,8 @@ def fast_between_rows(robot: Robot, segments: list[SegmentPlan]) -> list[tuple[i
     more finely does not."""
     out = []
     for seg in segments:
-        found = between_rows(robot, seg)
-        if found is None or found[0].max() <= 1.0 + SPEED_SLACK:
+        found = between_rows(robot, seg) if seg.ok else None
+        if found is None or not found[0].max() > 1.0 + SPEED_SLACK:
             continue
         peaks, t = found
         over = [robot.joint_names[k] for k in np.flatnonzero(peaks > 1.0 + SPEED_SLACK)]
@@ -537,8 +543,8 @@ def fast_between_rows(robot: Robot, segments: list[SegmentPlan]) -> list[tuple[i
         out.append((seg.motion.index, f"between rows {who}, up to {over_one(float(peaks.max()))} times at "
                     f"t = {t:.3f} s (within {them} at the rows): a controller sampling the path more finely than "
                     "planner.step meets that, and 'plan --rate' or 'export' at such a rate (500 Hz, say) can refuse "
-                    f"it; 'cobotplan check' gives the least duration of the segment to '{seg.motion.end_name}' that "
-                    f"keeps {them} within"))
+                    f"it; 'cobotplan check' finds a duration of the segment to '{seg.motion.end_name}' that keeps "
+                    f"{them} within"))
     return out
 
 

@@ -23,7 +23,8 @@ import numpy as np
 
 from .cart import LawRows, SegmentLaw
 from .cart.spline import HermiteSpline
-from .ik import joint_rates
+from .ik import BaseTargets, joint_rates
+from .ik import solve as solve_ik
 from .motion import SegmentMotion
 from .robot import Robot
 
@@ -36,9 +37,10 @@ TRUST_RADIUS = 0.1
 MAX_TRUST_RADIUS = 0.4
 #: Joints whose peak speed on the segment is below this fraction of their limit get no rows.
 WATCHED = 0.5
-#: A segment with a joint at this fraction of its limit at the rows or more is measured between them
-#: too (:func:`speed_between_rows`: peaks there have been seen 1.7 % above the rows').
-NEAR_LIMIT = 0.9
+#: The longest interval [s] between the nodes on which :func:`speed_between_rows` takes the joints.
+NODE_SPACING = 0.01
+#: Nodes closer than this [s] are one.
+NODE_GAP = 1e-9
 
 
 def aimed(ratio: float, reach: float) -> float:
@@ -98,13 +100,37 @@ def joint_speed_rows(robot: Robot, motion: SegmentMotion, arm: np.ndarray, cart:
 def speed_between_rows(robot: Robot, motion: SegmentMotion, law: SegmentLaw, arm: np.ndarray
                        ) -> tuple[np.ndarray, float]:
     """Each arm joint's fastest speed between the planner's rows, over its limit (6,), and the time [s]
-    of the fastest: the peak of the cubic Hermite through the rows' joints ``arm`` (n + 1, 6) [rad]
-    and their instantaneous rates there (:func:`cobotplan.ik.joint_rates` under the flange's motion
-    law and the cart's law). Any controller's samples of the path move no faster (the rows' own
-    speeds are their differences over their intervals, which such a peak can exceed)."""
+    of the fastest.
+
+    The joints are taken at the rows ``arm`` (n + 1, 6) [rad] and, by the IK tracked from the taught
+    start, at the cart law's knots inside the segment (where its acceleration may jump) and at times
+    splitting longer intervals to at most :data:`NODE_SPACING`; their instantaneous rates there
+    (:func:`cobotplan.ik.joint_rates` under the flange's motion law and the cart's law) make a cubic
+    Hermite through them, whose peak is the estimate. (The rows' own speeds are their differences
+    over their intervals, which such a peak can exceed.)"""
     t = motion.times
-    linear, angular = motion.velocity_at(t)
-    rates = joint_rates(robot, arm, motion.rotations, linear, angular, law.at(t)[1])
-    peaks = [HermiteSpline(t, arm[:, k], rates[:, k]).peak_speed() for k in range(6)]
+    extra = [np.zeros(0)]
+    splits = np.ceil(np.diff(t) / NODE_SPACING - 1e-9).astype(int)
+    for k in np.flatnonzero(splits > 1):
+        extra.append(t[k] + (t[k + 1] - t[k]) * np.arange(1, splits[k]) / splits[k])
+    if law.spline is not None:
+        extra.append(law.spline.knots)
+    more = np.unique(np.concatenate(extra))
+    more = more[(more > t[0]) & (more < t[-1])]
+    if len(more):
+        more = more[np.concatenate(([True], np.diff(more) > NODE_GAP))]
+        near = np.clip(np.searchsorted(t, more), 1, len(t) - 1)
+        more = more[np.minimum(more - t[near - 1], t[near] - more) > NODE_GAP]  # not on a row
+    times = np.sort(np.concatenate([t, more]))
+    if len(more):
+        cart = law.at(times)[0]
+        positions, rotations = motion.pose_at(times)
+        joints = solve_ik(robot, BaseTargets(robot, positions, rotations, cart), motion.arm_start).joints
+        joints[np.searchsorted(times, t)] = arm  # the rows as written
+    else:
+        joints, rotations = arm, motion.rotations
+    linear, angular = motion.velocity_at(times)
+    rates = joint_rates(robot, joints, rotations, linear, angular, law.at(times)[1])
+    peaks = [HermiteSpline(times, joints[:, k], rates[:, k]).peak_speed() for k in range(6)]
     ratios = np.array([speed for speed, _ in peaks]) / robot.velocity_limit
     return ratios, peaks[int(np.argmax(ratios))][1]

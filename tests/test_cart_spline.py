@@ -106,3 +106,11 @@ def test_the_peak_speed_is_the_largest_speed_on_a_dense_grid(seed):
     assert peak >= speed.max() - 1e-12
     assert abs(spline.at(np.array([when]))[1][0]) == pytest.approx(peak, abs=1e-12)
     assert peak - speed.max() <= 1e-7 * max(1.0, peak) + np.abs(np.diff(speed)).max()
+
+
+def test_the_peak_speed_of_a_quadratic_is_at_its_end():
+    """x = t² on knots where every piece's cubic term is zero (c3 = 0: no vertex of ẋ): |ẋ| = 2t
+    is largest at the last knot."""
+    knots = np.array([0.0, 0.3, 0.5, 1.0])
+    peak, when = HermiteSpline(knots, knots**2, 2.0 * knots).peak_speed()
+    assert peak == pytest.approx(2.0, abs=1e-12) and when == pytest.approx(1.0, abs=1e-12)

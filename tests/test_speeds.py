@@ -112,16 +112,22 @@ def _between_rows_warning(plan) -> float | None:
     return float(re.search(r"up to ([0-9.]+) times", warned[0]).group(1)) if warned else None
 
 
-@pytest.mark.parametrize("duration, rows_below", [(0.94, 1.0), (0.946, plan_module.SETTLED)])
-def test_joints_over_their_limits_between_rows_are_warned_of_and_a_finer_rate_agrees(tmp_path, duration,
+@pytest.mark.parametrize("changes, rows_below", [({}, 1.0),
+                                                 ({"step: 0.01": "step: 0.2", "duration: 0.94": "duration: 1.11"},
+                                                  plan_module.SETTLED)])
+def test_joints_over_their_limits_between_rows_are_warned_of_and_a_finer_rate_agrees(tmp_path, changes,
                                                                                        rows_below):
-    """fast_cross plans with its joints within their limits at the rows (at 0.94 s within 1 % of them,
-    at 0.946 s farther); between rows they go over, which plan warns of. Resampled at 1000 Hz (the
-    rate's own IK, its rows measured by their differences) the plan is refused on a joint's speed at
-    the ratio warned of (its figure unrounded), within 2e-4. fast_turn (0.98 at the rows, measured between them too) is
-    not warned of, and plans at 1000 Hz."""
+    """fast_cross plans with its joints within their limits at the rows (as taught, within 1 % of them;
+    at planner.step 0.2 s and 1.11 s, farther); between rows they go over, which plan warns of.
+    Resampled at 1000 Hz (the rate's own IK, its rows measured by their differences) the plan is
+    refused on a joint's speed at the ratio the warning measures, within 2e-4. fast_turn (0.98 at the
+    rows, measured between them too) is not warned of, and plans at 1000 Hz."""
+    text = FAST_CROSS.read_text()
+    for old, new in changes.items():
+        assert old in text
+        text = text.replace(old, new)
     path = tmp_path / "fast_cross.yaml"
-    path.write_text(FAST_CROSS.read_text().replace("duration: 0.94", f"duration: {duration}"))
+    path.write_text(text)
     plan = plan_program(load_program(path))
     assert plan.ok and max(s.measurement.max_joint_speed_ratio for s in plan.segments) <= rows_below
     assert _between_rows_warning(plan) is not None
@@ -129,22 +135,28 @@ def test_joints_over_their_limits_between_rows_are_warned_of_and_a_finer_rate_ag
     assert 1.0 < ratio < 1.02
     fine = plan_program(load_program(path), rate_hz=1000.0)
     assert not fine.ok and fine.rate is not None
+    assert any(f.reason.value == "joint-limits" and f.message.startswith(("shoulder_pan_joint moves at ",
+                                                                          "wrist_3_joint moves at "))
+               for f in fine.rate.findings)
     assert max(m.max_joint_speed_ratio for m in fine.rate.measurements) == pytest.approx(ratio, abs=2e-4)
     turn = plan_program(load_program(FAST_TURN), rate_hz=1000.0)
+    assert plan_module.between_rows(turn.robot, turn.segments[0]) is not None
     assert turn.ok and _between_rows_warning(turn) is None
 
 
 def test_check_s_least_duration_keeps_the_joints_within_between_rows_too(tmp_path):
-    """check on fast_cross (feasible, warned of between rows): a hint with the least duration; at that
-    duration the plan has no warning, and at 1000 Hz it plans."""
+    """check on fast_cross (feasible, warned of between rows): a hint with the shortest duration found
+    that keeps the joints within between rows; at that duration the plan has no warning, and at
+    1000 Hz it plans."""
     import json
     import re
 
     result = runner.invoke(app, ["check", str(FAST_CROSS), "--json"])
     assert result.exit_code == 0
     seg = json.loads(result.stdout)["programs"][0]["segments"][0]
-    hint = next(h for h in seg["hints"] if h.startswith("lengthen the segment to 'B' to at least duration: "))
-    assert hint.endswith("s (the joints then stay within their speed limits between rows too)")
+    hint = next(h for h in seg["hints"] if h.startswith("lengthen the segment to 'B': with duration: "))
+    assert hint.endswith(" s the joints stay within their speed limits between rows too (the shortest found; near "
+                         "it a longer one may not be, so plan the one you choose)")
     least = float(re.search(r"duration: ([0-9.]+) s", hint).group(1))
     assert 0.94 < least < 0.96
     path = tmp_path / "fast_cross_least.yaml"
@@ -293,8 +305,9 @@ def test_pair_rows_on_a_carriage_weigh_both_axes_at_two_times():
 
 
 def test_check_s_least_duration_for_a_segment_too_fast_plans(tmp_path):
-    """check on fast_turn at 1.4 s: refused on shoulder_pan_joint's speed, with the least duration that
-    lets the rounds keep it within its limit; that duration plans (checked on the CSV), and check passes
+    """check on fast_turn at 1.4 s: refused on shoulder_pan_joint's speed, with the shortest duration found
+    that lets the rounds keep it within its limit, at the rows and between them; that duration plans
+    (checked on the CSV) with no warning, and check passes
     the planned fast_turn itself (its hints solve without the plan's joint-speed rows)."""
     import json
     import re
@@ -304,7 +317,7 @@ def test_check_s_least_duration_for_a_segment_too_fast_plans(tmp_path):
     assert result.exit_code == 1
     seg = json.loads(result.stdout)["programs"][0]["segments"][0]
     assert seg["reason"] == "joint-limits"
-    hint = next(h for h in seg["hints"] if h.startswith("lengthen the segment to 'T3' to at least duration: "))
+    hint = next(h for h in seg["hints"] if h.startswith("lengthen the segment to 'T3': with duration: "))
     least = float(re.search(r"duration: ([0-9.]+) s", hint).group(1))
     assert hint.endswith("or re-teach the waypoints farther from joint 1's axis")  # joint 1 is the fast one
     assert 1.4 < least < 1.8
