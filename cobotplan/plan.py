@@ -408,11 +408,16 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
         close = [max(peak(s) - SETTLED, 0.0) for s, r in zip(segs, steered) if r is not None and s.ok]
         return refused, refused - len(fast), sum(fast), sum(close)
 
+    peaks: dict[int, tuple[SegmentPlan, float]] = {}  # by id: a plan is scored in several rounds
+
     def peak(seg: SegmentPlan) -> float:
         """The segment's fastest joint speed over its limit, at the rows or between them."""
-        assert seg.measurement is not None  # a segment that passes was measured
-        found = between_rows(robot, seg)
-        return max(seg.measurement.max_joint_speed_ratio, 0.0 if found is None else float(found[0].max()))
+        if id(seg) not in peaks:
+            assert seg.measurement is not None  # a segment that passes was measured
+            found = between_rows(robot, seg)
+            peaks[id(seg)] = seg, max(seg.measurement.max_joint_speed_ratio,
+                                      0.0 if found is None else float(found[0].max()))
+        return peaks[id(seg)][1]
 
     def passing(segs: list[SegmentPlan]) -> set[int]:
         return {k for k, _ in passing_rests(program, segs)}

@@ -122,15 +122,28 @@ def speed_between_rows(robot: Robot, motion: SegmentMotion, law: SegmentLaw, arm
         near = np.clip(np.searchsorted(t, more), 1, len(t) - 1)
         more = more[np.minimum(more - t[near - 1], t[near] - more) > NODE_GAP]  # not on a row
     times = np.sort(np.concatenate([t, more]))
+    on_row = np.zeros(len(times), bool)
+    on_row[np.searchsorted(times, t)] = True
+    joints = np.empty((len(times), 6))
+    joints[on_row] = arm  # the rows as written
+    cart, cart_rate = law.at(times)
     if len(more):
-        cart = law.at(times)[0]
         positions, rotations = motion.pose_at(times)
-        joints = solve_ik(robot, BaseTargets(robot, positions, rotations, cart), motion.arm_start).joints
-        joints[np.searchsorted(times, t)] = arm  # the rows as written
+        nodes = np.flatnonzero(~on_row)
+        before = np.searchsorted(t, times[nodes]) - 1  # the row before each node
+        firsts = np.flatnonzero(np.diff(np.concatenate(([-1], before))))  # each interval's first node
+        if len(firsts) > len(t) // 4:  # most intervals have nodes: track over every time
+            joints[nodes] = solve_ik(robot, BaseTargets(robot, positions, rotations, cart),
+                                     motion.arm_start).joints[nodes]
+        else:  # each interval's nodes tracked from the row before them (the IK's first target is its start)
+            for a, b in zip(firsts, np.append(firsts[1:], len(nodes))):
+                span = np.concatenate(([nodes[a] - 1], nodes[a:b]))  # the row, then the nodes
+                joints[span[1:]] = solve_ik(robot, BaseTargets(robot, positions[span], rotations[span], cart[span]),
+                                            arm[before[a]]).joints[1:]
     else:
-        joints, rotations = arm, motion.rotations
+        rotations = motion.rotations
     linear, angular = motion.velocity_at(times)
-    rates = joint_rates(robot, joints, rotations, linear, angular, law.at(times)[1])
+    rates = joint_rates(robot, joints, rotations, linear, angular, cart_rate)
     peaks = [HermiteSpline(times, joints[:, k], rates[:, k]).peak_speed() for k in range(6)]
     ratios = np.array([speed for speed, _ in peaks]) / robot.velocity_limit
     return ratios, peaks[int(np.argmax(ratios))][1]
