@@ -408,7 +408,8 @@ def _keep_joint_speeds(program: Program, robot: Robot, problem: CartProblem, seg
         close = [max(peak(s) - SETTLED, 0.0) for s, r in zip(segs, steered) if r is not None and s.ok]
         return refused, refused - len(fast), sum(fast), sum(close)
 
-    peaks: dict[int, tuple[SegmentPlan, float]] = {}  # by id: a plan is scored in several rounds
+    # by id, a plan being scored in several rounds (each entry holds its plan, so the id stays its own)
+    peaks: dict[int, tuple[SegmentPlan, float]] = {}
 
     def peak(seg: SegmentPlan) -> float:
         """The segment's fastest joint speed over its limit, at the rows or between them."""
