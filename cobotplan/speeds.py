@@ -15,6 +15,11 @@ and the rows ask |q_(i+1) − q_i| <= :func:`aimed` ω Δt of every joint whose 
 linearisation holds. The planner solves the law again with them and builds them anew around the
 best law so far (``cobotplan.plan._keep_joint_speeds``); the rows it writes are measured as
 always, so these rows only steer the law and never vouch for it.
+
+Between the samples a joint can go faster than its change over their interval says: a
+controller that follows the path more finely meets that peak. :func:`speed_between_rows`
+estimates it (a cubic Hermite through the joints and their rates), for the rounds' settling, the
+plan's warning and check's duration hint.
 """
 
 from __future__ import annotations
